@@ -48,7 +48,9 @@ target_compile_options(quasigran_lib PRIVATE ${QG_WARNINGS})
 target_link_libraries(quasigran_lib PUBLIC Eigen3::Eigen SuiteSparse::SPQR SuiteSparse::UMFPACK
                       PkgConfig::IPOPT OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
 
-add_executable(quasigran apps/quasigran.cpp)
+file(GLOB QG_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/*.cpp ${PROJECT_SOURCE_DIR}/apps/commands/*.cpp)
+add_executable(quasigran ${QG_APP_SOURCES})
+target_include_directories(quasigran PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_compile_options(quasigran PRIVATE ${QG_WARNINGS})
 target_link_libraries(quasigran PRIVATE quasigran_lib CLI11::CLI11)
 

@@ -1,0 +1,96 @@
+// info, gas and convert: reading, describing, generating and converting states.
+#include "commands/command.hpp"
+#include "quasigran/analysis/packing.hpp"
+#include "quasigran/io/state_io.hpp"
+#include "quasigran/md/gas.hpp"
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+namespace qg::cli {
+
+using nlohmann::json;
+
+void print_info(const State& s, bool as_json) {
+  const json j = qg::describe(s);
+  if (as_json) {
+    std::cout << j.dump(2) << '\n';
+    return;
+  }
+  const auto& st = j["stress"]["total"];
+  std::printf("grains           %zu\n", s.grains.size());
+  std::printf("cell             %.6g x %.6g x %.6g\n", s.cell.L[0], s.cell.L[1], s.cell.L[2]);
+  std::printf("solid fraction   %.6f\n", j["solid_fraction"].get<double>());
+  std::printf("stress [Pa]      %.6g %.6g %.6g | %.6g %.6g %.6g\n", st[0][0].get<double>(),
+              st[1][1].get<double>(), st[2][2].get<double>(), st[0][1].get<double>(),
+              st[0][2].get<double>(), st[1][2].get<double>());
+  std::printf("pressure [Pa]    %.6g  (kinetic part %.3g)\n", j["pressure"].get<double>(),
+              (j["stress"]["kinetic"][0][0].get<double>() + j["stress"]["kinetic"][1][1].get<double>() +
+               j["stress"]["kinetic"][2][2].get<double>()) / 3);
+  if (!j["kappa"].is_null())
+    std::printf("kappa            %.6g  (paper's (E/P)^(2/3): %.6g)\n", j["kappa"].get<double>(),
+                j["kappa_paper"].get<double>());
+  const auto& z = j["coordination"];
+  std::printf("z, z*            %.4f  %.4f  (rattlers %.2f%%)\n", z["z"].get<double>(),
+              z["z_star"].get<double>(), 100 * z["rattler_fraction"].get<double>());
+  const auto& c = j["contacts"];
+  std::printf("contacts         %zu  mean FN %.4g N  max FN %.4g N  at Coulomb limit %.2f%%\n",
+              c["count"].get<std::size_t>(), c["mean_fn"].get<double>(), c["max_fn"].get<double>(),
+              100 * c["coulomb_fraction"].get<double>());
+  if (!j["residuals"].is_null())
+    std::printf("residuals        max |F|/(a^2 P) %.3e  max |T|/(a^3 P) %.3e\n",
+                j["residuals"]["max_force_over_a2P"].get<double>(),
+                j["residuals"]["max_torque_over_a3P"].get<double>());
+}
+
+Command add_info_command(CLI::App& app) {
+  struct Args {
+    std::string input;
+    bool as_json = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("info", "describe a state (native .state or LAMMPS data)");
+  cmd->add_option("STATE", a->input, "state file")->required();
+  cmd->add_flag("--json", a->as_json, "print JSON");
+  return {cmd, [a] {
+            print_info(read_state(a->input), a->as_json);
+            return 0;
+          }};
+}
+
+Command add_gas_command(CLI::App& app) {
+  struct Args {
+    std::size_t grains = 500;
+    double phi = 0.3, diameter = 1e-3;
+    std::uint64_t seed = 1;
+    std::string output;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("gas", "random non-overlapping gas of equal spheres");
+  cmd->add_option("--grains", a->grains, "number of grains")->check(CLI::Range(2, 100000000));
+  cmd->add_option("--solid-fraction", a->phi, "solid fraction (<= 0.4)")->check(CLI::Range(1e-6, 0.4));
+  cmd->add_option("--seed", a->seed, "random seed");
+  cmd->add_option("--diameter", a->diameter, "grain diameter [m]")->check(CLI::PositiveNumber);
+  cmd->add_option("--out", a->output, "output file (.state, .data, .dump, .vtk)")->required();
+  return {cmd, [a] {
+            write_state(md::random_gas(a->grains, a->phi, a->seed, a->diameter), a->output);
+            return 0;
+          }};
+}
+
+Command add_convert_command(CLI::App& app) {
+  struct Args {
+    std::string input, output;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("convert", "convert a state between formats (by extension)");
+  cmd->add_option("IN", a->input, "input state (.state or LAMMPS data)")->required();
+  cmd->add_option("OUT", a->output, "output (.state, .data, .lmp, .dump, .vtk)")->required();
+  return {cmd, [a] {
+            write_state(read_state(a->input), a->output);
+            return 0;
+          }};
+}
+
+}  // namespace qg::cli
