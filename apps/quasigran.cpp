@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   using namespace qg::cli;
   const std::vector<Command> commands{
       add_info_command(app),    add_gas_command(app),     add_compress_command(app),
-      add_convert_command(app), add_prepare_command(app), add_run_command(app),
+      add_convert_command(app), add_prepare_command(app), add_run_command(app),      add_triax_command(app),
   };
   try {
     app.parse(argc, argv);

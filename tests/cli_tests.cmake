@@ -29,3 +29,7 @@ qg_cli_error(prepare_bad_seeds "seeds" prepare --grains 100 --seeds 5-x --out ${
 add_test(NAME cli.prepare_resume_and_summary
          COMMAND ${PROJECT_SOURCE_DIR}/tests/prepare_summary.sh $<TARGET_FILE:quasigran> ${CMAKE_BINARY_DIR}/prep-summary)
 set_tests_properties(cli.prepare_resume_and_summary PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+qg_cli_error(triax_missing_state "missing file|no such file" triax ${QG_BAD}/does_not_exist.state)
+qg_cli_error(triax_bad_reversal "alternate" triax ${PROJECT_SOURCE_DIR}/data/states/A-1-100000.state --strain-max 1e-3 --reverse-at 5e-4,6e-4 --out ${CMAKE_BINARY_DIR}/triax-bad.csv)
+qg_cli_error(triax_bad_inertia "inertia" triax ${PROJECT_SOURCE_DIR}/data/states/A-1-100000.state --inertia 0 --out ${CMAKE_BINARY_DIR}/triax-bad.csv)
+qg_cli_error(triax_unwritable_out "cannot create directory" triax ${PROJECT_SOURCE_DIR}/data/states/A-1-100000.state --out /proc/forbidden/x.csv)

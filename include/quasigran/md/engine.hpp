@@ -59,6 +59,9 @@ class Engine {
   // Sets a new control (targets or strain rates) and the pressure scale that goes with it.
   void set_control(const Control& control);
   void set_material(const Material& material);
+  // Changes one axis's mode or value, keeping the pressure scale and time step: for drivers
+  // that steer the cell every step (the triaxial test's lateral stress control).
+  void set_axis(int a, const AxisControl& c) { state_.control.axis[a] = c; }
   // Changes the cap on the controlled strain rate (Settings::control_inertia).
   void set_control_inertia(double inertia) { settings_.control_inertia = inertia; }
   double control_inertia() const { return settings_.control_inertia; }

@@ -1,0 +1,63 @@
+#pragma once
+// The triaxial test in MD (SPEC §3): axis 1 shortened at a constant strain rate set by an
+// inertia number, axes 2 and 3 held at the lateral stress P, optional load reversals.
+//
+// Lateral control. The engine's own stress control is first order (strain rate proportional to
+// the stress error), which lags behind by an error proportional to the lateral strain rate the
+// test demands: at I = 1e-3 that is several percent of P. The test therefore drives the lateral
+// axes itself with a PI controller, d eps_lat/dt = u + w (P - sigma)/M, du/dt = (w^2/4)(P - sigma)/M,
+// critically damped for a sample of lateral modulus M, which follows a constant demanded rate with
+// no steady error. M is the packing's Voigt (affine, normal-contact) modulus, an upper bound of the
+// true one, so the loop is never faster than designed; w = bandwidth / tau, tau the time a
+// compression wave of that modulus takes to cross the cell. The bandwidth is a numerical parameter:
+// quasistatic results must not depend on it (docs/triaxial.md shows it).
+#include "quasigran/md/engine.hpp"
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace qg::md {
+
+struct TriaxialOptions {
+  double inertia = 1e-3;            // I = eps_dot_1 sqrt(m / (a P))
+  double strain_max = 0.05;         // axial strain where the test ends
+  std::vector<double> reverse_at;   // axial strains where the loading direction flips
+  double pressure = 0;              // lateral stress P; 0: the state's mean stress
+  double record_strain = 0;         // axial strain between CSV rows; 0: min(1e-5, strain_max / 1000)
+  double control_bandwidth = 5;     // lateral PI bandwidth, in units of 1/tau (stable to 10 and beyond)
+  long max_steps = 2'000'000'000;
+  double progress_seconds = 5;      // <= 0: silent
+  const bool* stop_requested = nullptr;
+};
+
+struct TriaxialRow {
+  double time, eps_a, eps_v, sigma1, sigma2, sigma3, q_over_p, z, z_star, sliding_fraction,
+      kinetic_energy, inertia;
+  int branch;                       // 0 = first loading, 1 = first reversal, ...
+};
+
+struct TriaxialResult {
+  std::vector<TriaxialRow> rows;
+  std::string end_reason;           // "strain_max", "q_back_to_zero", "max_steps", "stopped"
+  long steps = 0;
+  double wall_seconds = 0, pressure = 0, dt = 0;
+  // Pairs going from apart to touching since the start. In NCC these are initial contacts that
+  // opened and closed again: the list itself never grows.
+  std::size_t contacts_created = 0;
+  nlohmann::json summary() const;   // peak, dilatancy onset, tangent moduli; see triaxial.cpp
+};
+
+// Runs the test on `state` in place (state.contacts holds the final contacts on return).
+TriaxialResult run_triaxial(State& state, const TriaxialOptions& options, Settings settings = {});
+
+// Least-squares slope of q against eps_a from the start of `branch` over |q - q_0| <= window * P:
+// the tangent modulus at the start of a branch (the initial Young modulus for branch 0).
+double branch_tangent_modulus(const std::vector<TriaxialRow>& rows, int branch, double pressure,
+                              double window);
+
+// CSV: time,eps_a,eps_v,sigma_1,sigma_2,sigma_3,q_over_P,z,z_star,sliding_fraction,
+// kinetic_energy,inertia_number,branch.
+void write_triaxial_csv(const std::vector<TriaxialRow>& rows, const std::string& path);
+
+}  // namespace qg::md

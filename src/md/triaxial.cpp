@@ -1,0 +1,264 @@
+#include "quasigran/md/triaxial.hpp"
+
+#include "quasigran/analysis/packing.hpp"
+#include "quasigran/io/state_io.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+
+namespace qg::md {
+
+namespace {
+
+double mean_mass(const State& s) {
+  double m = 0;
+  for (const double r : s.grains.r) m += sphere_mass(r, s.material.density);
+  return m / static_cast<double>(s.grains.size());
+}
+
+// Affine (Voigt) modulus d sigma_aa / d eps_aa from the normal contact stiffnesses:
+// (1/V) sum_c KN (n_a r_a)^2. An upper bound of the packing's lateral stiffness.
+double voigt_axis_modulus(const State& s, int a) {
+  const HertzMindlin law = HertzMindlin::from(s.material);
+  double sum = 0;
+  for (const auto& c : s.contacts) {
+    const Vec3 r = s.cell.min_image(s.grains.x[c.j] - s.grains.x[c.i]);
+    const PairGeometry g = pair_geometry(r, s.grains.r[c.i], s.grains.r[c.j]);
+    if (g.h <= 0) continue;
+    const double kn = law.normal.stiffness(g.h, g.r_eff);
+    sum += kn * std::pow(g.n[a] * r[a], 2);
+  }
+  return sum / s.cell.volume();
+}
+
+// Where the loading goes next: direction +1 shortens axis 1.
+struct Branches {
+  std::vector<double> reverse_at;
+  std::size_t next = 0;
+  int direction = +1;
+  int index = 0;
+  // Flips when eps_a has passed the next reversal point in the current direction.
+  bool update(double eps_a) {
+    if (next >= reverse_at.size()) return false;
+    const double target = reverse_at[next];
+    if ((direction > 0 && eps_a >= target) || (direction < 0 && eps_a <= target)) {
+      direction = -direction;
+      ++next;
+      ++index;
+      return true;
+    }
+    return false;
+  }
+};
+
+}  // namespace
+
+TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings settings) {
+  if (!(o.inertia > 0) || !std::isfinite(o.inertia)) throw Error("triax: the inertia number must be positive");
+  if (!(o.strain_max > 0) || o.strain_max >= 1) throw Error("triax: the maximum strain must be in (0, 1)");
+  for (std::size_t k = 0; k < o.reverse_at.size(); ++k) {
+    const double e = o.reverse_at[k];
+    if (!(e > -1 && e < 1)) throw Error("triax: reversal strain out of range");
+    // Reversal points alternate: a loading branch ends above where the previous unloading ended.
+    if (k > 0 && ((k % 2 == 1 && e >= o.reverse_at[k - 1]) || (k % 2 == 0 && e <= o.reverse_at[k - 1])))
+      throw Error("triax: --reverse-at points must alternate (down, up, down...): " + std::to_string(e));
+    if (k % 2 == 0 && e >= o.strain_max) throw Error("triax: a load reversal beyond --strain-max");
+  }
+  const double P = o.pressure > 0 ? o.pressure : contact_stress(state).trace() / 3;
+  if (!(P > 0)) throw Error("triax: the state carries no pressure (give --pressure)");
+  const double a = mean_diameter(state);
+  const double T = std::sqrt(mean_mass(state) / (a * P));
+  const double rate = o.inertia / T;
+
+  // Lateral PI controller (see the header).
+  const double M = 0.5 * (voigt_axis_modulus(state, 1) + voigt_axis_modulus(state, 2));
+  if (!(M > 0)) throw Error("triax: the state has no load-bearing contacts");
+  const double wave_speed = std::sqrt(M / (solid_fraction(state) * state.material.density));
+  const double tau = std::max(state.cell.L[1], state.cell.L[2]) / wave_speed;
+  const double w = o.control_bandwidth / tau;
+  if (o.progress_seconds > 0)
+    std::fprintf(stderr, "triax: P %.4g Pa, T %.3g s, rate %.3g /s, lateral Voigt modulus %.4g Pa (%.0f P), wave crossing %.3g s\n", P, T, rate, M, M / P, tau);
+
+  settings.pressure_scale = P;
+  Engine engine(state, settings);
+  for (int ax = 0; ax < 3; ++ax) engine.set_axis(ax, {AxisMode::StrainRate, ax == 0 ? rate : 0.0});
+
+  TriaxialResult out;
+  out.pressure = P;
+  const Vec3 L_start = state.cell.L;
+  const double V_start = state.cell.volume();
+  const double record = o.record_strain > 0 ? o.record_strain : std::min(1e-5, o.strain_max / 1000);
+  Branches br{o.reverse_at};
+  double eps_branch_start = 0, eps_last = 0, t_last = state.time;
+  double u[3] = {0, 0, 0};
+  const long first_step = engine.steps();
+
+  const auto strain_a = [&] { return (L_start[0] - state.cell.L[0]) / L_start[0]; };
+  const auto add_row = [&] {
+    engine.write_back();
+    const Coordination z = coordination(state);
+    std::size_t sliding = 0;
+    for (const auto& c : state.contacts) sliding += c.sliding;
+    const Mat3 s = engine.stress();
+    TriaxialRow r;
+    r.time = state.time;
+    r.eps_a = strain_a();
+    r.eps_v = (V_start - state.cell.volume()) / V_start;
+    r.sigma1 = s(0, 0);
+    r.sigma2 = s(1, 1);
+    r.sigma3 = s(2, 2);
+    r.q_over_p = (s(0, 0) - 0.5 * (s(1, 1) + s(2, 2))) / P;
+    r.z = z.z;
+    r.z_star = z.z_star;
+    r.sliding_fraction = state.contacts.empty() ? 0.0 : static_cast<double>(sliding) / static_cast<double>(state.contacts.size());
+    r.kinetic_energy = engine.kinetic_energy();
+    r.inertia = state.time > t_last ? std::abs(r.eps_a - eps_last) / (state.time - t_last) * T : 0.0;
+    r.branch = br.index;
+    out.rows.push_back(r);
+    eps_last = r.eps_a;
+    t_last = state.time;
+  };
+
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  auto last_report = start;
+  add_row();
+  while (true) {
+    const Mat3 s = engine.stress();
+    const double dt = engine.dt();
+    for (int ax = 1; ax < 3; ++ax) {
+      const double e = (P - s(ax, ax)) / M;
+      u[ax] += dt * 0.25 * w * w * e;
+      engine.set_axis(ax, {AxisMode::StrainRate, u[ax] + w * e});
+    }
+    engine.step();
+    const double eps = strain_a();
+    // Rows: geometric spacing from each branch start (5% of the distance), capped by `record`,
+    // so that the initial tangent of every branch is sampled finely.
+    const double spacing = std::clamp(0.05 * std::abs(eps - eps_branch_start), 0.01 * record, record);
+    if (std::abs(eps - eps_last) >= spacing) add_row();
+    if (br.update(eps)) {
+      if (out.rows.back().time != state.time) add_row();
+      out.rows.back().branch = br.index;  // the reversal point starts the new branch
+      eps_branch_start = eps;
+      engine.set_axis(0, {AxisMode::StrainRate, br.direction * rate});
+    }
+    const double q = s(0, 0) - 0.5 * (s(1, 1) + s(2, 2));
+    if (br.direction > 0 && eps >= o.strain_max) out.end_reason = "strain_max";
+    else if (br.direction < 0 && q <= 0) out.end_reason = "q_back_to_zero";
+    else if (engine.steps() - first_step >= o.max_steps) out.end_reason = "max_steps";
+    else if (o.stop_requested && *o.stop_requested) out.end_reason = "stopped";
+    if (!out.end_reason.empty()) break;
+    if (o.progress_seconds > 0 && (engine.steps() & 255) == 0) {
+      const auto now = clock::now();
+      if (std::chrono::duration<double>(now - last_report).count() >= o.progress_seconds) {
+        last_report = now;
+        const double wall = std::chrono::duration<double>(now - start).count();
+        const double sps = static_cast<double>(engine.steps() - first_step) / wall;
+        // Time left if the remaining strain is covered at the current rate (reversals ignored).
+        const double left = std::abs(o.strain_max - eps) / (rate * dt) / sps;
+        std::fprintf(stderr, "triax: eps_a %.4e  q/P %.4f  eps_v %.3e  %.3g steps/s  ~%.0f s left\n", eps,
+                     q / P, out.rows.back().eps_v, sps, left);
+      }
+    }
+  }
+  if (out.rows.back().time != state.time) add_row();
+  out.steps = engine.steps() - first_step;
+  out.dt = engine.dt();
+  out.contacts_created = static_cast<std::size_t>(engine.contacts_created());
+  out.wall_seconds = std::chrono::duration<double>(clock::now() - start).count();
+  return out;
+}
+
+double branch_tangent_modulus(const std::vector<TriaxialRow>& rows, int branch, double pressure,
+                              double window) {
+  const TriaxialRow* first = nullptr;
+  double n = 0, se = 0, sq = 0, see = 0, seq = 0;
+  for (const auto& r : rows) {
+    if (r.branch != branch) continue;
+    if (!first) first = &r;
+    const double dq = (r.q_over_p - first->q_over_p) * pressure;
+    // Leave out the first fifth of the window: the inertial start-up of the branch.
+    if (std::abs(dq) > window * pressure) break;
+    if (std::abs(dq) < 0.2 * window * pressure) continue;
+    const double e = r.eps_a;
+    n += 1;
+    se += e;
+    sq += dq;
+    see += e * e;
+    seq += e * dq;
+  }
+  const double den = n * see - se * se;
+  return n >= 3 && den > 0 ? (n * seq - se * sq) / den : std::nan("");
+}
+
+nlohmann::json TriaxialResult::summary() const {
+  nlohmann::json j;
+  j["pressure"] = pressure;
+  j["end_reason"] = end_reason;
+  j["steps"] = steps;
+  j["wall_seconds"] = wall_seconds;
+  j["time_step"] = dt;
+  j["contacts_created"] = contacts_created;
+  // Peak and dilatancy onset on the first loading branch.
+  double peak = -1e300, eps_peak = 0, ev_max = -1e300, eps_ev_max = 0;
+  std::size_t last0 = 0;
+  for (std::size_t k = 0; k < rows.size() && rows[k].branch == 0; ++k) {
+    last0 = k;
+    if (rows[k].q_over_p > peak) peak = rows[k].q_over_p, eps_peak = rows[k].eps_a;
+    if (rows[k].eps_v > ev_max) ev_max = rows[k].eps_v, eps_ev_max = rows[k].eps_a;
+  }
+  j["peak_q_over_P"] = peak;
+  j["eps_a_at_peak"] = eps_peak;
+  // Onset of dilatancy: where eps_v (contraction positive) stops growing. Null while it still grows.
+  if (!rows.empty() && eps_ev_max < rows[last0].eps_a) {
+    j["dilatancy_onset_eps_a"] = eps_ev_max;
+    j["max_contraction_eps_v"] = ev_max;
+  } else {
+    j["dilatancy_onset_eps_a"] = nullptr;
+  }
+  constexpr double kWindow = 0.05;
+  j["tangent_window_q_over_P"] = {0.2 * kWindow, kWindow};
+  const auto modulus = [&](int b) -> nlohmann::json {
+    const double m = branch_tangent_modulus(rows, b, pressure, kWindow);
+    return std::isfinite(m) ? nlohmann::json(m) : nlohmann::json(nullptr);
+  };
+  j["initial_tangent_modulus"] = modulus(0);
+  nlohmann::json rev = nlohmann::json::array();
+  const int branches = rows.empty() ? 0 : rows.back().branch;
+  for (int b = 1; b <= branches; ++b) {
+    for (const auto& r : rows)
+      if (r.branch == b) {
+        rev.push_back({{"eps_a", r.eps_a}, {"q_over_P", r.q_over_p}, {"tangent_modulus", modulus(b)}});
+        break;
+      }
+  }
+  j["reversals"] = rev;
+  double max_lat = 0, sum_i = 0;
+  std::size_t n_i = 0;
+  for (const auto& r : rows) {
+    max_lat = std::max({max_lat, std::abs(r.sigma2 - pressure), std::abs(r.sigma3 - pressure)});
+    if (r.inertia > 0) sum_i += r.inertia, ++n_i;
+  }
+  j["max_lateral_stress_error_over_P"] = max_lat / pressure;
+  j["mean_inertia_number"] = n_i ? sum_i / static_cast<double>(n_i) : 0.0;
+  return j;
+}
+
+void write_triaxial_csv(const std::vector<TriaxialRow>& rows, const std::string& path) {
+  write_file_atomic(path, [&](std::ostream& out) {
+    out << "time,eps_a,eps_v,sigma_1,sigma_2,sigma_3,q_over_P,z,z_star,sliding_fraction,"
+           "kinetic_energy,inertia_number,branch\n";
+    for (const auto& r : rows) {
+      for (const double v : {r.time, r.eps_a, r.eps_v, r.sigma1, r.sigma2, r.sigma3, r.q_over_p, r.z,
+                             r.z_star, r.sliding_fraction, r.kinetic_energy, r.inertia})
+        out << format_double(v) << ',';
+      out << r.branch << '\n';
+    }
+  });
+}
+
+}  // namespace qg::md
