@@ -51,6 +51,7 @@ target_link_libraries(quasigran_lib PUBLIC Eigen3::Eigen SuiteSparse::SPQR Suite
 file(GLOB QG_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/*.cpp ${PROJECT_SOURCE_DIR}/apps/commands/*.cpp)
 add_executable(quasigran ${QG_APP_SOURCES})
 target_include_directories(quasigran PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+target_compile_definitions(quasigran PRIVATE QG_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 target_compile_options(quasigran PRIVATE ${QG_WARNINGS})
 target_link_libraries(quasigran PRIVATE quasigran_lib CLI11::CLI11)
 

@@ -2,7 +2,8 @@
 # Installs the Debian 12 packages Quasigran builds and tests with (skips apt when all are present).
 set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libsuitesparse-dev coinor-libipopt-dev
-          libgtest-dev libbenchmark-dev libopenblas0-pthread libcli11-dev nlohmann-json3-dev)
+          libgtest-dev libbenchmark-dev libopenblas0-pthread libcli11-dev nlohmann-json3-dev
+          python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

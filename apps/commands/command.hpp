@@ -6,7 +6,9 @@
 // (e.g. a step budget ran out before equilibrium).
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <functional>
+#include <vector>
 #include <string>
 
 namespace qg::cli {
@@ -17,6 +19,9 @@ struct Command {
   CLI::App* app = nullptr;
   Action run;
 };
+
+// "1-5,8" -> 1 2 3 4 5 8; throws Error naming the bad item.
+std::vector<std::uint64_t> parse_seeds(const std::string& text);
 
 // Raised by SIGINT/SIGTERM: long runs poll it, stop at their next check and save what they have.
 extern bool g_stop;

@@ -65,23 +65,6 @@ int compress_and_save(State& state, const CompressArgs& a, const std::string& ou
   return ok ? 0 : 2;
 }
 
-Command add_compress_command(CLI::App& app) {
-  struct Args {
-    std::string input, output;
-    CompressArgs compress;
-  };
-  auto a = std::make_shared<Args>();
-  auto* cmd = app.add_subcommand("compress", "isotropic compression to equilibrium (MD)");
-  cmd->add_option("STATE", a->input, "initial state")->required();
-  cmd->add_option("--out", a->output, "equilibrium state to write")->required();
-  add_compress_options(cmd, a->compress);
-  return {cmd, [a] {
-            State state = read_state(a->input);
-            return compress_and_save(state, a->compress, a->output);
-          }};
-}
-
-namespace {
 // "1-5,8" -> 1 2 3 4 5 8
 std::vector<std::uint64_t> parse_seeds(const std::string& text) {
   std::vector<std::uint64_t> seeds;
@@ -109,6 +92,23 @@ std::vector<std::uint64_t> parse_seeds(const std::string& text) {
   return seeds;
 }
 
+Command add_compress_command(CLI::App& app) {
+  struct Args {
+    std::string input, output;
+    CompressArgs compress;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("compress", "isotropic compression to equilibrium (MD)");
+  cmd->add_option("STATE", a->input, "initial state")->required();
+  cmd->add_option("--out", a->output, "equilibrium state to write")->required();
+  add_compress_options(cmd, a->compress);
+  return {cmd, [a] {
+            State state = read_state(a->input);
+            return compress_and_save(state, a->compress, a->output);
+          }};
+}
+
+namespace {
 json prepared_to_json(char protocol, std::uint64_t seed, const md::PreparedState& r) {
   const auto& st = r.stats;
   const double P = st["pressure"].get<double>();

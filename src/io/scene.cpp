@@ -66,6 +66,38 @@ long Scene::integer(const std::string& key, long fallback) const {
   return x;
 }
 
+std::vector<std::string> Scene::list(const std::string& key, const std::vector<std::string>& fallback) const {
+  const auto it = values_.find(key);
+  if (it == values_.end()) return fallback;
+  std::vector<std::string> items;
+  std::stringstream in(it->second.value);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (item.empty()) throw Error(where(key) + " has an empty item in '" + it->second.value + "'");
+    else items.push_back(item);
+  return items;
+}
+
+std::vector<double> Scene::numbers(const std::string& key, const std::vector<double>& fallback) const {
+  if (!has(key)) return fallback;
+  std::vector<double> out;
+  for (const auto& v : list(key, {})) {
+    double x = 0;
+    const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+    if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(x))
+      throw Error(where(key) + " has an item that is not a finite number: '" + v + "'");
+    out.push_back(x);
+  }
+  return out;
+}
+
+bool Scene::flag(const std::string& key, bool fallback) const {
+  const std::string v = text(key, fallback ? "yes" : "no");
+  if (v == "yes" || v == "true" || v == "1") return true;
+  if (v == "no" || v == "false" || v == "0") return false;
+  throw Error(where(key) + " must be yes or no, not '" + v + "'");
+}
+
 void Scene::require_known(const std::initializer_list<const char*>& known) const {
   for (const auto& [key, entry] : values_)
     if (std::none_of(known.begin(), known.end(), [&](const char* k) { return key == k; }))

@@ -2,6 +2,7 @@
 // Scenes: plain-text files saying what to run, one `key value` per line, '#' starts a comment.
 #include <map>
 #include <string>
+#include <vector>
 
 namespace qg {
 
@@ -13,6 +14,10 @@ class Scene {
   std::string text(const std::string& key, const std::string& fallback) const;
   double number(const std::string& key, double fallback) const;
   long integer(const std::string& key, long fallback) const;
+  // Comma-separated lists ("1e-3,1e-4"); an absent key gives the fallback.
+  std::vector<std::string> list(const std::string& key, const std::vector<std::string>& fallback) const;
+  std::vector<double> numbers(const std::string& key, const std::vector<double>& fallback) const;
+  bool flag(const std::string& key, bool fallback) const;  // yes/no, true/false, 1/0
   bool has(const std::string& key) const { return values_.count(key) != 0; }
   // Refuses keys outside `known`, naming the first one and its line.
   void require_known(const std::initializer_list<const char*>& known) const;
