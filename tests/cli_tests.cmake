@@ -33,3 +33,7 @@ qg_cli_error(triax_missing_state "missing file|no such file" triax ${QG_BAD}/doe
 qg_cli_error(triax_bad_reversal "alternate" triax ${PROJECT_SOURCE_DIR}/data/states/A-1-100000.state --strain-max 1e-3 --reverse-at 5e-4,6e-4 --out ${CMAKE_BINARY_DIR}/triax-bad.csv)
 qg_cli_error(triax_bad_inertia "inertia" triax ${PROJECT_SOURCE_DIR}/data/states/A-1-100000.state --inertia 0 --out ${CMAKE_BINARY_DIR}/triax-bad.csv)
 qg_cli_error(triax_unwritable_out "cannot create directory" triax ${PROJECT_SOURCE_DIR}/data/states/A-1-100000.state --out /proc/forbidden/x.csv)
+qg_cli_error(scene_triax_missing_state "triax_missing_state.scene:3.*'state'.*no such state file" run ${QG_BAD}/triax_missing_state.scene)
+qg_cli_error(scene_triax_bad_list "triax_bad_list.scene:2.*'pressures'.*abc" run ${QG_BAD}/triax_bad_list.scene)
+qg_cli_error(scene_triax_bad_protocol "unknown protocol 'B'" run ${QG_BAD}/triax_bad_protocol.scene)
+qg_cli_error(scene_unknown_job "unknown job" run ${QG_BAD}/unknown_job.scene)

@@ -53,16 +53,22 @@ struct TriaxRun {
   std::uint64_t seed;
   double pressure, inertia, zeta;
   bool ncc;
+  std::string source;  // the scene's `state` file stem, when it gives one
   std::string name() const {
     char buf[160];
-    std::snprintf(buf, sizeof buf, "%c-%llu-%g-I%g-zeta%g%s", protocol, static_cast<unsigned long long>(seed),
-                  pressure, inertia, zeta, ncc ? "-ncc" : "");
+    if (source.empty())
+      std::snprintf(buf, sizeof buf, "%c-%llu-%g-I%g-zeta%g%s", protocol, static_cast<unsigned long long>(seed),
+                    pressure, inertia, zeta, ncc ? "-ncc" : "");
+    else
+      std::snprintf(buf, sizeof buf, "%s-I%g-zeta%g%s", source.c_str(), inertia, zeta, ncc ? "-ncc" : "");
     return buf;
   }
 };
 
-// The prepared state a run starts from; prepares the protocol's ladder when it is missing.
+// The state a run starts from: the scene's `state`, or the prepared state of the protocol, seed
+// and pressure (its ladder is prepared when missing).
 std::string ensure_state(const Scene& scene, char protocol, std::uint64_t seed, double pressure) {
+  if (scene.has("state")) return scene.text("state", "");
   const fs::path dir = scene.text("states", "results/states");
   const fs::path file = dir / md::state_file_name(protocol, seed, pressure);
   if (fs::exists(file)) return file.string();
@@ -89,24 +95,28 @@ std::string ensure_state(const Scene& scene, char protocol, std::uint64_t seed, 
 }
 
 int run_triax_scene(const Scene& scene) {
-  scene.require_known({"job", "title", "grains", "seeds", "protocols", "pressures", "inertia", "zeta", "ncc",
+  scene.require_known({"job", "title", "state", "grains", "seeds", "protocols", "pressures", "inertia", "zeta", "ncc",
                        "mu", "strain_max", "reverse_at", "states", "ladder", "prepare_max_steps",
                        "out", "plot_rescaled", "plot_strain_max", "control_bandwidth"});
+  if (scene.has("state") && !fs::exists(scene.text("state", "")))
+    throw Error(scene.where("state") + ": no such state file '" + scene.text("state", "") + "'");
   const fs::path out = scene.text("out", "results/study");
   fs::create_directories(out / "runs");
   std::vector<TriaxRun> runs;
   const auto seeds = parse_seeds(scene.text("seeds", "1"));
-  const auto protocols = scene.list("protocols", {"A"});
+  // With a `state`, that one state replaces the protocols x seeds x pressures product.
+  const std::string source = scene.has("state") ? fs::path(scene.text("state", "")).stem().string() : "";
+  const auto protocols = source.empty() ? scene.list("protocols", {"A"}) : std::vector<std::string>{"A"};
   const auto ncc_list = scene.list("ncc", {"no"});
   for (const auto& p : protocols) {
     if (p != "A" && p != "C") throw Error(scene.path() + ": unknown protocol '" + p + "' (known: A, C)");
-    for (const auto seed : seeds)
-      for (const double P : scene.numbers("pressures", {100e3}))
+    for (const auto seed : source.empty() ? seeds : std::vector<std::uint64_t>{0})
+      for (const double P : source.empty() ? scene.numbers("pressures", {100e3}) : std::vector<double>{0.0})
         for (const double I : scene.numbers("inertia", {1e-3}))
           for (const double zeta : scene.numbers("zeta", {0.7}))
             for (const auto& ncc : ncc_list) {
               if (ncc != "yes" && ncc != "no") throw Error(scene.path() + ": 'ncc' items are yes or no");
-              runs.push_back({p[0], seed, P, I, zeta, ncc == "yes"});
+              runs.push_back({p[0], seed, P, I, zeta, ncc == "yes", source});
             }
   }
   md::TriaxialOptions test;

@@ -22,13 +22,14 @@ class Scene {
   // Refuses keys outside `known`, naming the first one and its line.
   void require_known(const std::initializer_list<const char*>& known) const;
   const std::string& path() const { return path_; }
+  // "FILE:LINE: 'key'", for error messages about a value that parsed but cannot be used.
+  std::string where(const std::string& key) const;
 
  private:
   struct Entry {
     std::string value;
     int line = 0;
   };
-  std::string where(const std::string& key) const;
   std::string path_;
   std::map<std::string, Entry> values_;
 };
