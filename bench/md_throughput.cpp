@@ -3,6 +3,12 @@
 // equilibrium) and cached; --export-lammps writes the same run for LAMMPS (bench/lammps/).
 //
 //   build/bin/md_throughput [--grains 4000] [--steps 3000] [--cache FILE] [--export-lammps DIR]
+//                           [--only-threads T]
+//
+// The JSON line also carries a checksum of the final positions, velocities and spins of each run
+// (FNV-1a over their bytes), so that a change to the engine can be checked to give bitwise the
+// same trajectory, and the 1- and 2-thread runs to agree bitwise. --only-threads T times only a
+// T-thread run (for quick A/B comparisons; the JSON line then has no speed-up).
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/lammps.hpp"
 #include "quasigran/io/state_io.hpp"
@@ -12,7 +18,9 @@
 #include <omp.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -59,6 +67,23 @@ void agitate(State& s) {
 }
 
 double g_final_pressure = 0;
+std::uint64_t g_checksum = 0;
+
+std::uint64_t checksum(const Grains& g) {
+  std::uint64_t h = 1469598103934665603ull;
+  const auto add = [&](const std::vector<Vec3>& v) {
+    for (const Vec3& x : v)
+      for (int a = 0; a < 3; ++a) {
+        std::uint64_t bits;
+        std::memcpy(&bits, &x[a], sizeof bits);
+        for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xff)) * 1099511628211ull;
+      }
+  };
+  add(g.x);
+  add(g.v);
+  add(g.w);
+  return h;
+}
 
 double throughput(const State& start, int threads, long steps, double dt) {
   omp_set_num_threads(threads);
@@ -71,6 +96,7 @@ double throughput(const State& start, int threads, long steps, double dt) {
   e.run(steps);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   g_final_pressure = e.stress().trace() / 3;
+  g_checksum = checksum(s.grains);
   return static_cast<double>(steps) * static_cast<double>(s.grains.size()) / sec;
 }
 
@@ -80,6 +106,7 @@ int main(int argc, char** argv) {
   std::size_t n = 4000;
   long steps = 3000;
   std::string cache, lammps_dir;
+  int only_threads = 0;
   for (int k = 1; k < argc; ++k) {
     const std::string arg = argv[k];
     const auto next = [&] {
@@ -90,6 +117,7 @@ int main(int argc, char** argv) {
     else if (arg == "--steps") steps = std::stol(next());
     else if (arg == "--cache") cache = next();
     else if (arg == "--export-lammps") lammps_dir = next();
+    else if (arg == "--only-threads") only_threads = std::stoi(next());
     else {
       std::fprintf(stderr, "md_throughput: unknown option '%s'\n", arg.c_str());
       return 1;
@@ -111,10 +139,22 @@ int main(int argc, char** argv) {
           << s.material.nu << "\nmu " << s.material.mu << "\nzeta " << s.material.zeta << "\n";
       });
     }
-    const double one = throughput(s, 1, steps, dt), two = throughput(s, 2, steps, dt);
+    if (only_threads > 0) {
+      const double rate = throughput(s, only_threads, steps, dt);
+      std::printf("{\"grains\": %zu, \"steps\": %ld, \"threads\": %d, \"particle_steps_per_s\": %.4g, "
+                  "\"pressure_after_run\": %.17g, \"checksum\": \"%016llx\"}\n",
+                  s.grains.size(), steps, only_threads, rate, g_final_pressure,
+                  static_cast<unsigned long long>(g_checksum));
+      return 0;
+    }
+    const double one = throughput(s, 1, steps, dt);
+    const std::uint64_t sum_one = g_checksum;
+    const double two = throughput(s, 2, steps, dt);
     std::printf("{\"grains\": %zu, \"steps\": %ld, \"dt\": %.6g, \"particle_steps_per_s_1thread\": %.4g, "
-                "\"particle_steps_per_s_2threads\": %.4g, \"speedup\": %.3f, \"pressure_after_run\": %.8g}\n",
-                s.grains.size(), steps, dt, one, two, two / one, g_final_pressure);
+                "\"particle_steps_per_s_2threads\": %.4g, \"speedup\": %.3f, \"pressure_after_run\": %.8g, "
+                "\"checksum\": \"%016llx\", \"bitwise_1_2_threads\": %s}\n",
+                s.grains.size(), steps, dt, one, two, two / one, g_final_pressure,
+                static_cast<unsigned long long>(sum_one), sum_one == g_checksum ? "true" : "false");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "md_throughput: error: %s\n", e.what());
     return 1;
