@@ -124,7 +124,7 @@ TEST(Engine, TangentialForceFollowsMindlinStiffness) {
   e.step();
   const auto law = HertzMindlin::from(s.material);
   const double kt = law.tangential.stiffness(law.normal.stiffness(h, kDiameter / 4));
-  const Vec3 ft = e.pairs().history[0].ft;
+  const Vec3 ft = e.pairs().history(0).ft;
   EXPECT_NEAR(ft.y(), -kt * 1e-4 * 1e-8, 1e-3 * kt * 1e-12);
   // The torque on each grain is -lever n x ft with lever R - h/2.
   EXPECT_NEAR(e.torques()[0].z(), -(kDiameter / 2 - h / 2) * ft.y(), 1e-6 * std::abs(ft.y()) * kDiameter);

@@ -1,5 +1,7 @@
 #include "quasigran/md/engine.hpp"
 
+#include "quasigran/md/contact_batch.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -54,21 +56,22 @@ Engine::Engine(State& state, Settings settings) : state_(state), settings_(setti
     given.i[c] = k.i;
     given.j[c] = k.j;
     const PairGeometry geo = pair_geometry(state_.cell.min_image(g.x[k.j] - g.x[k.i]), g.r[k.i], g.r[k.j]);
-    ContactHistory& h = given.history[c];
+    ContactHistory h;
     h.n = geo.n;
     h.ft = k.ft;
     h.kt = law_.tangential.stiffness(law_.normal.stiffness(geo.h, geo.r_eff));
     h.touching = geo.h > 0;
     h.sliding = k.sliding;
+    given.set_history(c, h);
   }
   if (settings_.ncc) {
     pairs_ = std::move(given);
-    pairs_.build_gather_index(n);
   } else {
     pairs_ = build_pairs(g.x, state_.cell, cutoff_);
     pairs_.inherit_history(given);
-    pairs_.build_gather_index(n);
   }
+  pairs_.build_gather_index(n);
+  set_pair_constants(pairs_);
   cell_at_build_ = state_.cell.L;
   compute_pair_forces(0.0);  // the state's own forces: no increment of the tangential history
   gather_and_kick(0.0);
@@ -136,6 +139,7 @@ void Engine::rebuild() {
   PairList fresh = build_pairs(state_.grains.x, state_.cell, cutoff_);
   fresh.inherit_history(pairs_);
   fresh.build_gather_index(state_.grains.size());
+  set_pair_constants(fresh);
   pairs_ = std::move(fresh);
   std::fill(displacement_.begin(), displacement_.end(), Vec3::Zero());
   max_displacement_ = 0;
@@ -168,7 +172,21 @@ void Engine::step() {
   ++steps_;
 }
 
+void Engine::set_pair_constants(PairList& P) const {
+  const auto& r = state_.grains.r;
+  for (std::size_t p = 0; p < P.size(); ++p) {
+    const int a = P.i[p], b = P.j[p];
+    P.ri[p] = r[a];
+    P.rj[p] = r[b];
+    P.r_eff[p] = r[a] * r[b] / (r[a] + r[b]);  // as pair_geometry
+    P.m_red[p] = 1.0 / (inv_mass_[a] + inv_mass_[b]);
+  }
+}
+
 void Engine::compute_pair_forces(double dt) {
+  using namespace simd;
+  constexpr std::size_t W = kLanes;
+  static_assert(kChunk % W == 0 && PairList::kPad % W == 0);
   const auto& g = state_.grains;
   const Cell& cell = state_.cell;
   PairList& P = pairs_;
@@ -178,29 +196,94 @@ void Engine::compute_pair_forces(double dt) {
   chunk_created_.assign(chunks, 0);
   const Vec3 inv_L = cell.L.cwiseInverse();
   const bool friction = frictional_;
+  const HertzMindlin law = law_;
+  const Vec3 eps = eps_dot_;
 
 #pragma omp parallel for schedule(static)
   for (long c = 0; c < static_cast<long>(chunks); ++c) {
-    Mat3 virial = Mat3::Zero();
-    double kn_max = 0;
+    Pd vir[3][3] = {};
+    Pd kn_max = Pd{};
     long created = 0;
     const std::size_t end = std::min(m, (c + 1) * kChunk);
-    for (std::size_t p = c * kChunk; p < end; ++p) {
-      const int a = P.i[p], b = P.j[p];
-      const bool was_touching = P.history[p].touching;
-      const Vec3 r = Cell::min_image(g.x[b] - g.x[a], cell.L, inv_L);
-      const double reach = g.r[a] + g.r[b];
-      if (!was_touching && r.squaredNorm() >= reach * reach) continue;  // apart, and was: nothing to write
-      const Vec3 dv = g.v[b] - g.v[a] - eps_dot_.cwiseProduct(r);
-      const double m_red = 1.0 / (inv_mass_[a] + inv_mass_[b]);
-      const ContactResponse& out = P.response[p] = update_contact(
-          law_, friction, r, g.r[a], g.r[b], dv, g.w[a], g.w[b], m_red, dt, P.history[p]);
-      kn_max = std::max(kn_max, out.kn);
-      created += !was_touching && P.history[p].touching;
-      virial.noalias() += out.f * r.transpose();
+    for (std::size_t p = c * kChunk; p < end; p += W) {
+      // Lane k is pair p + k; lanes past the end of the list are padding (zero radii).
+      int ia[W], ib[W];
+      const int* pa = &P.i[p];
+      const int* pb = &P.j[p];
+      if (p + W > m) {
+        for (std::size_t k = 0; k < W; ++k) {
+          ia[k] = p + k < m ? P.i[p + k] : 0;
+          ib[k] = p + k < m ? P.j[p + k] : 0;
+        }
+        pa = ia;
+        pb = ib;
+      }
+      BatchInput in;
+      in.ri = load(&P.ri[p]);
+      in.rj = load(&P.rj[p]);
+      Pd xa[3], xb[3];
+      gather3(g.x.data(), pa, xa);
+      gather3(g.x.data(), pb, xb);
+      Pd r[3];
+      for (int a = 0; a < 3; ++a) {  // Cell::min_image with 1/L
+        const Pd d = xb[a] - xa[a];
+        const Pd q = d * inv_L[a];
+        r[a] = d - cell.L[a] * simd::trunc(q + select(q >= 0.0, splat(0.5), splat(-0.5)));
+      }
+      in.r = {r[0], r[1], r[2]};
+      BatchHistory hist;
+      hist.touching = mask_of(load(&P.touching[p]));
+      const Pd reach = in.ri + in.rj;
+      if (!any(hist.touching | (dot(in.r, in.r) < reach * reach))) continue;  // apart, and were
+      Pd va[3], vb[3], wa[3], wb[3];
+      gather3(g.v.data(), pa, va);
+      gather3(g.v.data(), pb, vb);
+      gather3(g.w.data(), pa, wa);
+      gather3(g.w.data(), pb, wb);
+      in.dv = {vb[0] - va[0] - eps[0] * r[0], vb[1] - va[1] - eps[1] * r[1], vb[2] - va[2] - eps[2] * r[2]};
+      in.wi = {wa[0], wa[1], wa[2]};
+      in.wj = {wb[0], wb[1], wb[2]};
+      in.r_eff = load(&P.r_eff[p]);
+      in.m_red = load(&P.m_red[p]);
+      hist.ft = {load(&P.ft[0][p]), load(&P.ft[1][p]), load(&P.ft[2][p])};
+      hist.n = {load(&P.n[0][p]), load(&P.n[1][p]), load(&P.n[2][p])};
+      hist.kt = load(&P.kt[p]);
+      hist.sliding = mask_of(load(&P.sliding[p]));
+      const Pm was = hist.touching;
+      const BatchResponse out = update_contact_batch(law, friction, in, dt, hist);
+      // Lanes of pairs that are apart and were get the same values back (history zero except in
+      // a state's own contacts that start open, which keep what they had, as before).
+      const Pm keep = ~(was | hist.touching);
+      const Pd fx[3] = {out.f.x, out.f.y, out.f.z}, tx[3] = {out.t.x, out.t.y, out.t.z},
+               ftx[3] = {hist.ft.x, hist.ft.y, hist.ft.z}, nx[3] = {hist.n.x, hist.n.y, hist.n.z};
+      for (int a = 0; a < 3; ++a) {
+        store(&P.ft[a][p], select(keep, load(&P.ft[a][p]), ftx[a]));
+        store(&P.n[a][p], select(keep, load(&P.n[a][p]), nx[a]));
+        store(&P.f[a][p], fx[a]);
+        store(&P.t[a][p], tx[a]);
+        for (int b = 0; b < 3; ++b) vir[a][b] += fx[a] * r[b];
+      }
+      store(&P.kt[p], select(keep, load(&P.kt[p]), hist.kt));
+      store(&P.sliding[p], select(keep, load(&P.sliding[p]), flag_of(hist.sliding)));
+      store(&P.touching[p], flag_of(hist.touching));
+      store(&P.h[p], out.h);
+      store(&P.fn_el[p], out.fn_el);
+      store(&P.fn_viscous[p], out.fn_viscous);
+      kn_max = simd::max(kn_max, out.kn);
+      created += count(~was & hist.touching);
     }
+    // Lane sums in a fixed order: the result depends on the chunk only.
+    Mat3 virial;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) {
+        double sum = 0;
+        for (std::size_t k = 0; k < W; ++k) sum += vir[a][b][k];
+        virial(a, b) = sum;
+      }
+    double kmax = 0;
+    for (std::size_t k = 0; k < W; ++k) kmax = std::max(kmax, kn_max[k]);
     chunk_sum_[c] = virial;
-    chunk_max_[c] = kn_max;
+    chunk_max_[c] = kmax;
     chunk_created_[c] = created;
   }
   virial_.setZero();
@@ -211,7 +294,6 @@ void Engine::compute_pair_forces(double dt) {
     if (dt > 0) contacts_created_ += chunk_created_[c];
   }
   if (kn_max > kn_reference_) update_time_step(kn_max);
-
 }
 
 void Engine::gather_and_kick(double hdt) {
@@ -224,15 +306,13 @@ void Engine::gather_and_kick(double hdt) {
     Mat3 kinetic = Mat3::Zero();
     for (std::size_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
       Vec3 F = Vec3::Zero(), T = Vec3::Zero();
+      const double rk = g.r[k];
       for (int e = P.first[k]; e < P.first[k + 1]; ++e) {
-        const ContactResponse& out = P.response[P.entry[e] >> 1];
-        if (P.entry[e] & 1) {
-          F += out.f;
-          T += out.torque_j;
-        } else {
-          F -= out.f;
-          T += out.torque_i;
-        }
+        const int p = P.entry[e] >> 1;
+        const Vec3 f(P.f[0][p], P.f[1][p], P.f[2][p]), t(P.t[0][p], P.t[1][p], P.t[2][p]);
+        if (P.entry[e] & 1) F += f;
+        else F -= f;
+        T -= (rk - 0.5 * P.h[p]) * t;  // torque -(R - h/2) n x ft
       }
       force_[k] = F;
       torque_[k] = T;
@@ -261,15 +341,16 @@ double Engine::equilibrium_kinetic_energy() const {
   for (std::size_t k = 0; k < g.size(); ++k) {
     e += 0.5 * mass_[k] * g.v[k].squaredNorm();
     int touching = 0;
-    for (int q = P.first[k]; q < P.first[k + 1]; ++q) touching += P.history[P.entry[q] >> 1].touching;
+    for (int q = P.first[k]; q < P.first[k + 1]; ++q) touching += P.is_touching(P.entry[q] >> 1);
     if (touching >= 2) e += 0.5 / inv_inertia_[k] * g.w[k].squaredNorm();
   }
   return e;
 }
 
 std::size_t Engine::contact_count() const {
-  return static_cast<std::size_t>(std::count_if(pairs_.history.begin(), pairs_.history.end(),
-                                                [](const ContactHistory& h) { return h.touching; }));
+  return static_cast<std::size_t>(
+      std::count_if(pairs_.touching.begin(), pairs_.touching.begin() + static_cast<long>(pairs_.size()),
+                    [](double t) { return t != 0.0; }));
 }
 
 EquilibriumReport Engine::equilibrium() const {
@@ -279,9 +360,9 @@ EquilibriumReport Engine::equilibrium() const {
   // velocities, are left out, so that a packing passes only when its contact forces balance.
   std::vector<Vec3> elastic = force_;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const double visc = pairs_.response[p].fn_viscous;
+    const double visc = pairs_.fn_viscous[p];
     if (visc == 0.0) continue;
-    const Vec3 f = visc * pairs_.history[p].n;
+    const Vec3 f = visc * Vec3(pairs_.n[0][p], pairs_.n[1][p], pairs_.n[2][p]);
     elastic[pairs_.i[p]] += f;
     elastic[pairs_.j[p]] -= f;
   }
@@ -304,13 +385,13 @@ void Engine::write_back() {
   auto& out = state_.contacts;
   out.clear();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const ContactHistory& h = pairs_.history[p];
-    if (!h.touching) continue;
+    if (!pairs_.is_touching(p)) continue;
+    const ContactHistory h = pairs_.history(p);
     Contact c;
     c.i = pairs_.i[p];
     c.j = pairs_.j[p];
-    c.h = pairs_.response[p].h;
-    c.fn = pairs_.response[p].fn_el;
+    c.h = pairs_.h[p];
+    c.fn = pairs_.fn_el[p];
     c.ft = h.ft;
     c.sliding = h.sliding;
     out.push_back(c);

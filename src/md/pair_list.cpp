@@ -3,14 +3,37 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <initializer_list>
 
 namespace qg::md {
 
 void PairList::resize(std::size_t m) {
   i.resize(m);
   j.resize(m);
-  history.assign(m, ContactHistory{});
-  response.assign(m, ContactResponse{});
+  const std::size_t mp = padded_size();
+  for (auto* v : {&ft[0], &ft[1], &ft[2], &n[0], &n[1], &n[2], &kt, &touching, &sliding, &ri, &rj, &r_eff,
+                  &m_red, &f[0], &f[1], &f[2], &t[0], &t[1], &t[2], &h, &fn_el, &fn_viscous})
+    v->assign(mp, 0.0);
+}
+
+ContactHistory PairList::history(std::size_t p) const {
+  ContactHistory out;
+  out.ft = Vec3(ft[0][p], ft[1][p], ft[2][p]);
+  out.n = Vec3(n[0][p], n[1][p], n[2][p]);
+  out.kt = kt[p];
+  out.touching = touching[p] != 0.0;
+  out.sliding = sliding[p] != 0.0;
+  return out;
+}
+
+void PairList::set_history(std::size_t p, const ContactHistory& hist) {
+  for (int a = 0; a < 3; ++a) {
+    ft[a][p] = hist.ft[a];
+    n[a][p] = hist.n[a];
+  }
+  kt[p] = hist.kt;
+  touching[p] = hist.touching ? 1.0 : 0.0;
+  sliding[p] = hist.sliding ? 1.0 : 0.0;
 }
 
 void PairList::build_gather_index(std::size_t n_grains) {
@@ -35,8 +58,18 @@ void PairList::inherit_history(const PairList& old) {
   for (std::size_t p = 0; p < size(); ++p) {
     while (q < old.size() && (old.i[q] < i[p] || (old.i[q] == i[p] && old.j[q] < j[p]))) ++q;
     if (q < old.size() && old.i[q] == i[p] && old.j[q] == j[p]) {
-      history[p] = old.history[q];
-      response[p] = old.response[q];
+      for (int a = 0; a < 3; ++a) {
+        ft[a][p] = old.ft[a][q];
+        n[a][p] = old.n[a][q];
+        f[a][p] = old.f[a][q];
+        t[a][p] = old.t[a][q];
+      }
+      kt[p] = old.kt[q];
+      touching[p] = old.touching[q];
+      sliding[p] = old.sliding[q];
+      h[p] = old.h[q];
+      fn_el[p] = old.fn_el[q];
+      fn_viscous[p] = old.fn_viscous[q];
     }
   }
 }

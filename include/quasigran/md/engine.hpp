@@ -101,6 +101,8 @@ class Engine {
   void gather_and_kick(double hdt);
   void update_strain_rate();
   void rebuild();
+  // Radii, reduced radius and reduced mass of each pair (after every list build).
+  void set_pair_constants(PairList& pairs) const;
   bool needs_rebuild() const;
   void update_time_step(double kn_max);
   void derive_pressure_scale();

@@ -4,26 +4,47 @@
 #include "quasigran/core/contact_law.hpp"
 #include "quasigran/core/types.hpp"
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
 namespace qg::md {
 
 // Pairs (i < j) sorted by (i, j). History lives with the pair, as in LAMMPS's neigh/history.
+// Everything per pair is a structure of arrays, so that the force kernel loads a batch of
+// consecutive pairs (one per SIMD lane) with plain vector loads. The arrays other than i and j
+// are padded to a multiple of kPad entries (the padding: zero radii, never touching).
 struct PairList {
+  static constexpr std::size_t kPad = 8;
+
   std::vector<int> i, j;
-  std::vector<ContactHistory> history;
-  std::vector<ContactResponse> response;  // of the last force computation
+  // ContactHistory, by component: ft (tangential force on j), n (normal at the last update),
+  // kt (tangential stiffness then); touching and sliding as 0.0 / 1.0.
+  std::array<std::vector<double>, 3> ft, n;
+  std::vector<double> kt, touching, sliding;
+  // Constants of the pair, set by the engine after each build: radii, ri rj / (ri + rj) and the
+  // reduced mass.
+  std::vector<double> ri, rj, r_eff, m_red;
+  // Of the last force computation (ContactResponse): force on j, t = n x ft (the torques are
+  // -(R - h/2) t on each grain), deflection, elastic and viscous normal force.
+  std::array<std::vector<double>, 3> f, t;
+  std::vector<double> h, fn_el, fn_viscous;
 
   // Gather index: for grain g, entries [first[g], first[g+1]) of `entry` name its pairs;
   // entry = 2*pair + side, side 0 when g is the pair's i.
   std::vector<int> first, entry;
 
   std::size_t size() const { return i.size(); }
+  std::size_t padded_size() const { return (size() + kPad - 1) / kPad * kPad; }
+  // Sets the number of pairs (i and j to be filled by the caller); history and results zero.
   void resize(std::size_t m);
   void build_gather_index(std::size_t n_grains);
-  // Copy history from `old` for pairs present in both lists (both sorted by (i, j)).
+  // Copy history and results from `old` for pairs present in both lists (both sorted by (i, j)).
   void inherit_history(const PairList& old);
+
+  ContactHistory history(std::size_t p) const;
+  void set_history(std::size_t p, const ContactHistory& h);
+  bool is_touching(std::size_t p) const { return touching[p] != 0.0; }
 };
 
 // All pairs closer than `cutoff` (centre distance, shortest image), sorted by (i, j).
