@@ -318,6 +318,21 @@ if s5 and ac:
 else:
     missing("size-500" if not s5 else "a-vs-c")
 
+section("Cost of each study")
+out += ["Sum of the runs' wall times (single thread each; the 2-core machine was shared with other jobs,",
+        "so these are upper bounds), and the MD steps.", "",
+        "| study | runs | grains | MD steps | wall time (min) |", "|---|---|---|---|---|"]
+for study in sorted(os.listdir(RES)) if os.path.isdir(RES) else []:
+    idx_path = os.path.join(RES, study, "index.json")
+    if not os.path.exists(idx_path):
+        continue
+    rs = json.load(open(idx_path))["runs"]
+    wall = sum(r["summary"]["wall_seconds"] for r in rs) / 60
+    steps = sum(r["summary"]["steps"] for r in rs)
+    grains = sorted({r["summary"].get("grains", 0) for r in rs})
+    out.append(f"| {study} | {len(rs)} | {','.join(map(str, grains))} | {steps} | {wall:.1f} |")
+out.append("")
+
 text = "\n".join(out) + "\n"
 path = os.path.join(ROOT, "docs", "reproduction.md")
 tmp = path + ".tmp"
