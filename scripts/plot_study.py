@@ -52,7 +52,8 @@ def main(index_path):
         key = label(r, varying)
         if key not in groups:
             groups.append(key)
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = plt.get_cmap("tab10" if len(groups) <= 10 else "tab20").colors
+    styles = {"A": "-", "C": "--"}
     data = [(r, read(os.path.join(out, r["csv"]))) for r in runs]
     xmax = study.get("plot_strain_max")
     xs = [("eps_a", "axial strain $\\varepsilon_a$", lambda r, d: d["eps_a"])]
@@ -70,7 +71,8 @@ def main(index_path):
                     continue
                 key = label(r, varying)
                 c = colours[groups.index(key) % len(colours)]
-                ax.plot(xf(r, d), d[yname], color=c, lw=0.9, label=None if key in seen else key)
+                ax.plot(xf(r, d), d[yname], color=c, lw=0.9, ls=styles.get(r["protocol"], "-"),
+                        label=None if key in seen else key)
                 seen.add(key)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
