@@ -1,0 +1,154 @@
+#include "quasigran/statics/network.hpp"
+
+#include "quasigran/analysis/packing.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace qg::statics {
+
+const char* to_string(ContactStatus s) {
+  switch (s) {
+    case ContactStatus::Sticking: return "sticking";
+    case ContactStatus::Sliding: return "sliding";
+    case ContactStatus::Frictionless: return "frictionless";
+    case ContactStatus::Open: return "open";
+  }
+  return "?";
+}
+
+namespace {
+
+// A tangent basis that depends only on n (deterministic, well conditioned): t1 is n crossed with
+// the coordinate axis least aligned with n.
+void tangent_frame(const Vec3& n, Vec3& t1, Vec3& t2) {
+  int k = 0;
+  for (int a = 1; a < 3; ++a)
+    if (std::abs(n[a]) < std::abs(n[k])) k = a;
+  t1 = n.cross(Vec3::Unit(k)).normalized();
+  t2 = n.cross(t1);
+}
+
+}  // namespace
+
+void Network::assign_rows() {
+  rows = 0;
+  for (auto& c : contacts) {
+    c.row = c.rows() ? rows : -1;
+    rows += c.rows();
+  }
+}
+
+std::size_t Network::count(ContactStatus s) const {
+  return static_cast<std::size_t>(
+      std::count_if(contacts.begin(), contacts.end(), [s](const NetworkContact& c) { return c.status == s; }));
+}
+
+Network extract_network(const State& s, const NetworkSettings& settings) {
+  Network net;
+  net.cell = s.cell;
+  net.volume = s.cell.volume();
+  net.material = s.material;
+  net.law = HertzMindlin::from(s.material);
+  net.frictional = s.material.mu > 0;
+  net.mean_diameter = mean_diameter(s);
+
+  const Coordination z = coordination(s);
+  net.rattlers = z.rattlers;
+  const std::size_t n = s.grains.size();
+  net.active_of_grain.assign(n, -1);
+  for (std::size_t g = 0; g < n; ++g)
+    if (!z.is_rattler[g]) {
+      net.active_of_grain[g] = static_cast<int>(net.grain_of_active.size());
+      net.grain_of_active.push_back(static_cast<int>(g));
+    }
+  if (net.grain_of_active.empty())
+    throw Error("statics: every grain is a rattler (no force-carrying network)");
+
+  // The same force-carrying threshold as qg::coordination.
+  double mean_fn = 0;
+  for (const auto& c : s.contacts) mean_fn += c.fn;
+  if (!s.contacts.empty()) mean_fn /= static_cast<double>(s.contacts.size());
+
+  const double mu = s.material.mu;
+  for (std::size_t k = 0; k < s.contacts.size(); ++k) {
+    const Contact& c = s.contacts[k];
+    const int ai = net.active_of_grain[c.i], aj = net.active_of_grain[c.j];
+    if (ai < 0 || aj < 0) continue;
+    NetworkContact nc;
+    nc.state_index = static_cast<int>(k);
+    nc.i = c.i;
+    nc.j = c.j;
+    nc.ai = ai;
+    nc.aj = aj;
+    nc.r = s.cell.min_image(s.grains.x[c.j] - s.grains.x[c.i]);
+    const PairGeometry geo = pair_geometry(nc.r, s.grains.r[c.i], s.grains.r[c.j]);
+    nc.n = geo.n;
+    tangent_frame(nc.n, nc.t1, nc.t2);
+    nc.dist = geo.dist;
+    nc.h = geo.h;
+    nc.r_eff = geo.r_eff;
+    nc.lever_i = geo.lever_i;
+    nc.lever_j = geo.lever_j;
+    nc.kn = net.law.normal.stiffness(geo.h, geo.r_eff);
+    nc.kt = net.law.tangential.stiffness(nc.kn);
+    nc.fn = c.fn;
+    nc.ft = net.frictional ? c.ft : Vec3::Zero();
+    const bool carrying = c.fn > 1e-9 * mean_fn && c.fn > 0;
+    if (!carrying)
+      nc.status = ContactStatus::Open;
+    else if (!net.frictional)
+      nc.status = ContactStatus::Frictionless;
+    else if (!settings.all_sticking && (c.sliding || c.ft.norm() >= (1 - 1e-9) * mu * c.fn))
+      nc.status = ContactStatus::Sliding;
+    else
+      nc.status = ContactStatus::Sticking;
+    net.contacts.push_back(nc);
+  }
+  net.dofs.active = static_cast<int>(net.grain_of_active.size());
+  net.dofs.rotations = net.frictional;
+  net.dofs.strains = static_cast<int>(settings.strains);
+  net.assign_rows();
+  return net;
+}
+
+Mat3 strain_basis(int k) {
+  Mat3 B = Mat3::Zero();
+  if (k < 3) {
+    B(k, k) = 1;
+  } else {
+    // k = 3: (2,3), 4: (1,3), 5: (1,2) (zero-based pairs (1,2), (0,2), (0,1)).
+    const int a = k == 5 ? 0 : (k == 4 ? 0 : 1);
+    const int b = k == 5 ? 1 : 2;
+    B(a, b) = B(b, a) = 0.5;
+  }
+  return B;
+}
+
+Mat3 strain_tensor(const Network& net, const Eigen::VectorXd& q) {
+  Mat3 E = Mat3::Zero();
+  for (int k = 0; k < net.dofs.strains; ++k) E += q[net.dofs.strain(k)] * strain_basis(k);
+  return E;
+}
+
+Eigen::VectorXd stress_to_dofs(const Network& net, const Mat3& sigma) {
+  Eigen::VectorXd out(net.dofs.strains);
+  for (int k = 0; k < net.dofs.strains; ++k) out[k] = net.volume * (sigma.cwiseProduct(strain_basis(k))).sum();
+  return out;
+}
+
+GrainDisplacements to_grains(const Network& net, const Eigen::VectorXd& q) {
+  GrainDisplacements d;
+  const std::size_t n = net.active_of_grain.size();
+  d.u.assign(n, Vec3::Zero());
+  d.theta.assign(n, Vec3::Zero());
+  for (int a = 0; a < net.dofs.active; ++a) {
+    const int g = net.grain_of_active[a];
+    d.u[g] = q.segment<3>(net.dofs.translation(a));
+    if (net.dofs.rotations) d.theta[g] = q.segment<3>(net.dofs.rotation(a));
+  }
+  d.strain = strain_tensor(net, q);
+  return d;
+}
+
+}  // namespace qg::statics
