@@ -29,3 +29,7 @@ qg_cli_error(prepare_bad_seeds "seeds" prepare --grains 100 --seeds 5-x --out ${
 add_test(NAME cli.prepare_resume_and_summary
          COMMAND ${PROJECT_SOURCE_DIR}/tests/prepare_summary.sh $<TARGET_FILE:quasigran> ${CMAKE_BINARY_DIR}/prep-summary)
 set_tests_properties(cli.prepare_resume_and_summary PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+# Static solver (moduli, static): inputs it must refuse.
+qg_cli_error(moduli_missing_file "missing file|no such file|cannot open" moduli ${QG_BAD}/does_not_exist.state)
+qg_cli_error(moduli_not_in_equilibrium "not in equilibrium: max net force" moduli ${QG_BAD}/not_in_equilibrium.state)
+qg_cli_error(moduli_bad_regularization "regularization" moduli ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --regularization -1)

@@ -27,6 +27,8 @@ Command add_compress_command(CLI::App& app);
 Command add_convert_command(CLI::App& app);
 Command add_prepare_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
+Command add_moduli_command(CLI::App& app);
+Command add_static_command(CLI::App& app);
 
 }  // namespace qg::cli
 

@@ -1,9 +1,14 @@
+// GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
+// AVX-512 headers where Eigen reduces dynamic-size vectors; the pragma must precede the includes.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include "quasigran/statics/network.hpp"
 
 #include "quasigran/analysis/packing.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 namespace qg::statics {
 
@@ -151,4 +156,21 @@ GrainDisplacements to_grains(const Network& net, const Eigen::VectorXd& q) {
   return d;
 }
 
+}  // namespace qg::statics
+
+namespace qg::statics {
+double require_equilibrium(const State& s, double tol) {
+  const double P = contact_stress(s).trace() / 3;
+  if (!(P > 0)) throw Error("statics: the state carries no pressure (mean contact stress " + std::to_string(P) + " Pa)");
+  const Residuals r = residuals(s, P);
+  auto fmt = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g", v);
+    return std::string(b);
+  };
+  if (!(r.max_force < tol) || !(r.max_torque < tol))
+    throw Error("statics: the state is not in equilibrium: max net force " + fmt(r.max_force) +
+                " a^2 P, max net torque " + fmt(r.max_torque) + " a^3 P (tolerance " + fmt(tol) + ")");
+  return P;
+}
 }  // namespace qg::statics

@@ -1,3 +1,6 @@
+// GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
+// AVX-512 headers where Eigen reduces dynamic-size vectors; the pragma must precede the includes.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include "quasigran/statics/rigidity.hpp"
 
 #include <vector>

@@ -115,3 +115,10 @@ struct GrainDisplacements {
 GrainDisplacements to_grains(const Network& net, const Eigen::VectorXd& q);
 
 }  // namespace qg::statics
+
+namespace qg::statics {
+// Refuses (qg::Error naming the residual) a state that is not in equilibrium by the SPEC §3
+// criteria on the stored forces: max net force < tol a^2 P and net torque < tol a^3 P,
+// P the mean contact pressure (which must be > 0). Returns P.
+double require_equilibrium(const State& s, double tol = 1e-4);
+}  // namespace qg::statics
