@@ -4,11 +4,14 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include "commands/command.hpp"
 #include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/incremental.hpp"
 #include "quasigran/statics/moduli.hpp"
 
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <ostream>
+#include <vector>
 
 namespace qg::cli {
 
@@ -78,6 +81,61 @@ Command add_moduli_command(CLI::App& app) {
             else
               print_moduli(solver.result());
             return solver.result().mechanism ? 2 : 0;
+          }};
+}
+
+Command add_static_command(CLI::App& app) {
+  struct Args {
+    std::string input, output, path = "triaxial", control = "stress";
+    double q_max = 1.0, dq = 0, deps = 1e-5;
+    int increments = 0;
+    std::vector<double> unload_at;
+    double tolerance = 1e-9;
+    int max_increments = 100000;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("static", "quasistatic path of a fixed contact network (static solver)");
+  cmd->add_option("STATE", a->input, "equilibrium state")->required();
+  cmd->add_option("--path", a->path, "loading path (triaxial)")->check(CLI::IsMember({"triaxial"}));
+  cmd->add_option("--q-max", a->q_max, "end of the path, deviator q/P")->check(CLI::PositiveNumber);
+  cmd->add_option("--dq", a->dq, "q/P per increment (stress control)")->check(CLI::PositiveNumber);
+  cmd->add_option("--increments", a->increments, "number of increments to q-max (stress control)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--control", a->control, "stress (sigma_1 raised) or strain (eps_1 raised, passes a peak)")
+      ->check(CLI::IsMember({"stress", "strain"}));
+  cmd->add_option("--deps", a->deps, "axial strain per increment (strain control)")->check(CLI::PositiveNumber);
+  cmd->add_option("--unload-at", a->unload_at, "q/P turning points: unload to q = 0 there, then reload")
+      ->delimiter(',')->check(CLI::PositiveNumber);
+  cmd->add_option("--tolerance", a->tolerance, "Newton tolerance on the scaled residual")->check(CLI::Range(1e-14, 1e-4));
+  cmd->add_option("--max-increments", a->max_increments, "increment budget")->check(CLI::PositiveNumber);
+  cmd->add_option("--out", a->output, "CSV of the path (a .json summary is written beside it)");
+  return {cmd, [a] {
+            if (a->dq > 0 && a->increments > 0) throw Error("static: give --dq or --increments, not both");
+            const State s = read_state(a->input);
+            statics::PathSettings set;
+            set.control = a->control == "strain" ? statics::PathControl::Strain : statics::PathControl::Stress;
+            set.q_max = a->q_max;
+            set.dq = a->dq > 0 ? a->dq : (a->increments > 0 ? a->q_max / a->increments : 0.01);
+            set.deps = a->deps;
+            set.unload_at = a->unload_at;
+            for (double u : set.unload_at)
+              if (u >= set.q_max) throw Error("static: --unload-at values must be below --q-max");
+            set.tolerance = a->tolerance;
+            set.max_increments = a->max_increments;
+            set.stop_requested = &g_stop;
+            const statics::PathResult r = statics::StaticPath(set).run(s);
+            const nlohmann::json j = statics::to_json(r, set);
+            if (!a->output.empty()) {
+              statics::write_path_csv(r, a->output);
+              std::string stem = a->output;
+              if (stem.size() > 4 && stem.substr(stem.size() - 4) == ".csv") stem.resize(stem.size() - 4);
+              write_file_atomic(stem + ".json", [&](std::ostream& o) { o << j.dump(2) << '\n'; });
+            }
+            std::printf("%s: %s\n", statics::to_string(r.end), r.reason.c_str());
+            std::printf("increments %zu, q/P %.6g, eps_a %.6g, eps_v %.6g, sliding %d, open %d, max residual %.3g, %.2f s\n",
+                        r.records.size() - 1, r.q_end, r.records.back().eps_a, r.records.back().eps_v,
+                        r.records.back().n_sliding, r.records.back().n_open, j.value("max_residual", 0.0), r.seconds);
+            return r.end == statics::PathEnd::ReachedQmax ? 0 : 2;
           }};
 }
 

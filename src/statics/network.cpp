@@ -36,6 +36,8 @@ void tangent_frame(const Vec3& n, Vec3& t1, Vec3& t2) {
 
 }  // namespace
 
+void contact_frame(const Vec3& n, Vec3& t1, Vec3& t2) { tangent_frame(n, t1, t2); }
+
 void Network::assign_rows() {
   rows = 0;
   for (auto& c : contacts) {

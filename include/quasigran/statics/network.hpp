@@ -99,6 +99,9 @@ struct Network {
 // Extracts the network. Throws qg::Error when nothing is left (every grain a rattler).
 Network extract_network(const State& s, const NetworkSettings& settings = {});
 
+// The tangent basis extract_network gives a contact of normal n (depends on n only).
+void contact_frame(const Vec3& n, Vec3& t1, Vec3& t2);
+
 // B_k of the strain DOF k (Voigt, engineering shear: B_3 = (e2 e3^T + e3 e2^T) / 2, ...).
 Mat3 strain_basis(int k);
 // E = sum_k q_strain_k B_k (zero without strain DOFs).

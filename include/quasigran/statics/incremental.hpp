@@ -1,0 +1,84 @@
+#pragma once
+// Incremental Coulomb-constrained equilibrium of a fixed contact network along a triaxial path
+// (SPEC §5; method and tolerances in docs/static-solver.md).
+//
+// Each increment solves, for the DOF increment dq (active-grain translations and rotations, the
+// three diagonal strains), the nonlinear equations
+//     R(dq) = G^T f(dq) - f_ext = 0,
+// where f(dq) are the contact forces that qg::update_contact (the MD law) produces when the
+// grains and the cell move by dq in one step from the last accepted state: Hertz normal force at
+// the new deflection, tangential force carried with the contact frame, incremented by -KT du_t,
+// rescaled when KT falls, projected on the Coulomb circle (sliding), zero when the contact opens
+// (a contact may close again; none is ever created). The projection makes R semismooth; it is
+// solved by Newton's method with the consistent tangent (sticking, sliding and open blocks, plus
+// the geometric term) factored by UMFPACK (the sliding tangent is not symmetric), with a
+// backtracking line search. An increment that does not converge is halved, up to
+// max_halvings times; then the path stops and says why.
+//
+// Every accepted increment is verified independently of the solver on the updated State:
+// force and torque balance with qg::residuals, stresses with qg::contact_stress, FN >= 0,
+// |FT| <= mu FN, sliding contacts at the limit with FT opposing the increment of tangential
+// relative displacement (non-negative dissipation).
+#include "quasigran/core/state.hpp"
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace qg::statics {
+
+enum class PathControl { Stress, Strain };
+
+struct PathSettings {
+  PathControl control = PathControl::Stress;
+  double q_max = 1.0;            // q/P where the path ends (loading)
+  double dq = 0.01;              // q/P per increment (stress control)
+  double deps = 1e-5;            // axial strain per increment (strain control)
+  std::vector<double> unload_at; // q/P turning points: unload to q = 0, then load again
+  int max_increments = 100000;
+  double tolerance = 1e-9;       // Newton: max scaled residual (force / a^2 P, torque / a^3 P, stress / P)
+  int max_iterations = 25;
+  int max_halvings = 8;
+  double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
+  double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
+  const bool* stop_requested = nullptr;
+};
+
+struct IncrementRecord {
+  double eps_a = 0, eps_v = 0, q_over_P = 0;
+  double sigma[3] = {0, 0, 0};
+  int n_sliding = 0, n_open = 0, iterations = 0, halvings = 0;
+  double residual = 0;           // independent check: max of the scaled force, torque, stress errors
+  double max_force = 0, max_torque = 0, stress_error = 0;
+  double coulomb_excess = 0;     // max (|FT| - mu FN) / (mu <FN>), <= 1e-9 when satisfied
+  double min_slip_work = 0;      // min over sliding contacts of -FT.d(u_t) / (<FN> a), >= 0 ok
+};
+
+enum class PathEnd { ReachedQmax, NoEquilibrium, Singular, VerificationFailed, MaxIncrements, Stopped };
+const char* to_string(PathEnd e);
+
+struct PathResult {
+  std::vector<IncrementRecord> records;  // records[0]: the initial state
+  PathEnd end = PathEnd::MaxIncrements;
+  std::string reason;
+  double q_end = 0;                      // q/P of the last accepted increment
+  double pressure = 0;                   // P: the lateral stresses held
+  double seconds = 0;
+  int active_grains = 0, contacts = 0;
+  State final_state;
+};
+
+class StaticPath {
+ public:
+  explicit StaticPath(PathSettings settings = {}) : settings_(std::move(settings)) {}
+  // Runs the path from an equilibrium state (refused with qg::Error otherwise).
+  PathResult run(const State& initial) const;
+
+ private:
+  PathSettings settings_;
+};
+
+void write_path_csv(const PathResult& r, const std::string& path);
+nlohmann::json to_json(const PathResult& r, const PathSettings& s);
+
+}  // namespace qg::statics

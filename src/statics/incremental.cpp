@@ -1,0 +1,451 @@
+// GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
+// AVX-512 headers where Eigen reduces dynamic-size vectors; the pragma must precede the includes.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "quasigran/statics/incremental.hpp"
+
+#include "quasigran/analysis/packing.hpp"
+#include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/condensation.hpp"
+#include "quasigran/statics/stiffness.hpp"
+
+#include <Eigen/UmfPackSupport>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+
+namespace qg::statics {
+
+const char* to_string(PathEnd e) {
+  switch (e) {
+    case PathEnd::ReachedQmax: return "reached q-max";
+    case PathEnd::NoEquilibrium: return "no equilibrium";
+    case PathEnd::Singular: return "singular tangent (mechanism)";
+    case PathEnd::VerificationFailed: return "verification failed";
+    case PathEnd::MaxIncrements: return "increment budget exhausted";
+    case PathEnd::Stopped: return "stopped";
+  }
+  return "?";
+}
+
+namespace {
+
+// The network and the contact histories at the last accepted increment.
+struct Base {
+  State state;                         // positions, cell, contact forces (for the checks)
+  Network net;                         // frames, branch vectors, statuses at the last increment
+  std::vector<ContactHistory> hist;    // update_contact's history per network contact
+};
+
+// The contact law applied over one DOF increment from the base.
+struct Trial {
+  Eigen::VectorXd dq;
+  Eigen::VectorXd R;                   // G^T f - f_ext (zero on a strain-controlled axis)
+  std::vector<ContactHistory> hist;
+  std::vector<ContactResponse> out;
+  std::vector<Vec3> r;                 // new branch vectors
+  double scaled = 0;                   // max scaled residual
+  double volume = 0;
+};
+
+struct Loading {
+  Vec3 sigma;                          // targets (axis 1 ignored under strain control)
+  bool axis1_fixed = false;            // strain control: e_0 prescribed
+  double e1 = 0;                       // the prescribed e_0
+};
+
+HertzMindlin static_law(const Material& m) {
+  HertzMindlin law = HertzMindlin::from(m);
+  law.damping.zeta = 0;  // no dynamics: elastic forces only
+  return law;
+}
+
+Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, double a, double P) {
+  const Network& net = b.net;
+  const DofLayout& d = net.dofs;
+  const HertzMindlin law = static_law(net.material);
+  const GrainDisplacements gd = to_grains(net, dq);
+  const Mat3 E = gd.strain;
+  Trial t;
+  t.dq = dq;
+  t.hist = b.hist;
+  t.out.resize(net.contacts.size());
+  t.r.resize(net.contacts.size());
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(d.size());
+  Vec3 virial = Vec3::Zero();
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    const NetworkContact& c = net.contacts[k];
+    const Vec3 du = gd.u[c.j] - gd.u[c.i];
+    t.r[k] = (Mat3::Identity() - E) * c.r + du;
+    const ContactResponse& o = t.out[k] =
+        update_contact(law, net.frictional, t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j],
+                       du - E * c.r, gd.theta[c.i], gd.theta[c.j], 1.0, 1.0, t.hist[k]);
+    g.segment<3>(d.translation(c.aj)) += o.f;
+    g.segment<3>(d.translation(c.ai)) -= o.f;
+    if (d.rotations) {
+      g.segment<3>(d.rotation(c.ai)) += o.torque_i;
+      g.segment<3>(d.rotation(c.aj)) += o.torque_j;
+    }
+    virial += o.f.cwiseProduct(t.r[k]);
+  }
+  t.volume = net.volume;
+  for (int k = 0; k < 3; ++k) t.volume *= 1 - dq[d.strain(k)];
+  t.R = g;
+  for (int k = 0; k < 3; ++k) t.R[d.strain(k)] = -virial[k] + t.volume * load.sigma[k];
+  if (load.axis1_fixed) t.R[d.strain(0)] = 0;
+  double fmax = 0, tmax = 0;
+  for (int ag = 0; ag < d.active; ++ag) {
+    fmax = std::max(fmax, t.R.segment<3>(d.translation(ag)).norm());
+    if (d.rotations) tmax = std::max(tmax, t.R.segment<3>(d.rotation(ag)).norm());
+  }
+  double smax = 0;
+  for (int k = 0; k < 3; ++k) smax = std::max(smax, std::abs(t.R[d.strain(k)]) / t.volume);
+  t.scaled = std::max({fmax / (a * a * P), tmax / (a * a * a * P), smax / P});
+  return t;
+}
+
+// The network at the trial configuration: new frames, stiffnesses, forces and statuses.
+Network trial_network(const Base& b, const Trial& t) {
+  Network net = b.net;
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    NetworkContact& c = net.contacts[k];
+    const ContactHistory& h = t.hist[k];
+    const PairGeometry geo = pair_geometry(t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j]);
+    c.r = t.r[k];
+    c.n = geo.n;
+    contact_frame(c.n, c.t1, c.t2);
+    c.dist = geo.dist;
+    c.h = geo.h;
+    c.lever_i = geo.lever_i;
+    c.lever_j = geo.lever_j;
+    c.kn = t.out[k].kn;
+    c.kt = net.law.tangential.stiffness(c.kn);
+    c.fn = t.out[k].fn_el;
+    c.ft = h.ft;
+    if (!h.touching)
+      c.status = ContactStatus::Open;
+    else if (!net.frictional)
+      c.status = ContactStatus::Frictionless;
+    else
+      c.status = h.sliding ? ContactStatus::Sliding : ContactStatus::Sticking;
+  }
+  net.assign_rows();
+  net.volume = t.volume;
+  return net;
+}
+
+// Newton matrix -dR/dq: K (+ geometric) + d(V sigma)/de on the strain diagonal, the grain block
+// shifted by s (floppy modes), identity on a prescribed strain.
+SparseMatrix newton_matrix(const Network& net, const Loading& load, double regularization) {
+  StiffnessSettings ks;
+  ks.geometric = true;
+  SparseMatrix K = assemble_stiffness(net, ks).K;
+  const DofLayout& d = net.dofs;
+  double mean_diag = 0;
+  for (int k = 0; k < d.grain_dofs(); ++k) mean_diag += K.coeff(k, k);
+  mean_diag /= std::max(1, d.grain_dofs());
+  std::vector<Eigen::Triplet<double>> extra;
+  for (int k = 0; k < d.grain_dofs(); ++k) extra.emplace_back(k, k, regularization * mean_diag);
+  for (int k = 0; k < 3; ++k) extra.emplace_back(d.strain(k), d.strain(k), net.volume * load.sigma[k]);
+  SparseMatrix D(d.size(), d.size());
+  D.setFromTriplets(extra.begin(), extra.end());
+  K += D;
+  if (load.axis1_fixed) {
+    const int e0 = d.strain(0);
+    for (int col = 0; col < K.outerSize(); ++col)
+      for (SparseMatrix::InnerIterator it(K, col); it; ++it)
+        if (it.row() == e0 || it.col() == e0) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
+  }
+  K.prune(0.0);
+  return K;
+}
+
+struct NewtonOutcome {
+  bool converged = false, singular = false;
+  int iterations = 0;
+  Trial trial;
+};
+
+NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set, double a, double P) {
+  NewtonOutcome res;
+  const DofLayout& d = b.net.dofs;
+  Eigen::VectorXd dq = Eigen::VectorXd::Zero(d.size());
+  if (load.axis1_fixed) dq[d.strain(0)] = load.e1;
+  Trial t = evaluate(b, dq, load, a, P);
+  Eigen::UmfPackLU<SparseMatrix> lu;
+  for (int it = 0; it < set.max_iterations; ++it) {
+    if (t.scaled < set.tolerance) {
+      res.converged = true;
+      break;
+    }
+    res.iterations = it + 1;
+    const SparseMatrix J = newton_matrix(trial_network(b, t), load, set.regularization);
+    lu.compute(J);
+    if (lu.info() != Eigen::Success) {
+      res.singular = true;
+      break;
+    }
+    const Eigen::VectorXd step = lu.solve(t.R);
+    if (!step.allFinite()) {
+      res.singular = true;
+      break;
+    }
+    // Backtracking: accept the first fraction that lowers the scaled residual.
+    double lambda = 1;
+    Trial next = evaluate(b, t.dq + step, load, a, P);
+    for (int ls = 0; ls < 6 && !(next.scaled < t.scaled); ++ls) {
+      lambda *= 0.5;
+      next = evaluate(b, t.dq + lambda * step, load, a, P);
+    }
+    if (!(next.scaled < t.scaled)) break;  // no descent: give up on this increment
+    t = std::move(next);
+  }
+  if (!res.converged && t.scaled < set.tolerance) res.converged = true;
+  res.trial = std::move(t);
+  return res;
+}
+
+// Moves the base to the converged trial: positions, cell, contact histories and forces.
+void accept(Base& b, const Trial& t) {
+  const Network& net = b.net;
+  const GrainDisplacements gd = to_grains(net, t.dq);
+  const Mat3 F = Mat3::Identity() - gd.strain;
+  State& s = b.state;
+  for (std::size_t g = 0; g < s.grains.size(); ++g) s.grains.x[g] = F * s.grains.x[g] + gd.u[g];
+  s.cell.L = F.diagonal().cwiseProduct(s.cell.L);
+  for (auto& x : s.grains.x) x = s.cell.wrap(x);
+  b.net = trial_network(b, t);
+  b.hist = t.hist;
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    Contact& c = s.contacts[net.contacts[k].state_index];
+    c.h = t.out[k].h;
+    c.fn = t.out[k].fn_el;
+    c.ft = t.hist[k].touching ? t.hist[k].ft : Vec3::Zero();
+    c.sliding = t.hist[k].sliding;
+  }
+  // The network's own branch vectors follow the same map (no re-imaging: the network is fixed).
+}
+
+// The independent checks on the updated state (analysis/packing.hpp, not the solver's sums).
+IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const Loading& load, double P,
+                       const Vec3& L0, double V0) {
+  IncrementRecord rec;
+  const State& s = b.state;
+  const Residuals res = residuals(s, P);
+  rec.max_force = res.max_force;
+  rec.max_torque = res.max_torque;
+  const Mat3 sigma = contact_stress(s);
+  for (int k = 0; k < 3; ++k) {
+    rec.sigma[k] = sigma(k, k);
+    if (!(k == 0 && load.axis1_fixed)) rec.stress_error = std::max(rec.stress_error, std::abs(sigma(k, k) - load.sigma[k]) / P);
+  }
+  rec.residual = std::max({rec.max_force, rec.max_torque, rec.stress_error});
+  rec.eps_a = (L0[0] - s.cell.L[0]) / L0[0];
+  rec.eps_v = (V0 - s.cell.volume()) / V0;
+  rec.q_over_P = (sigma(0, 0) - 0.5 * (sigma(1, 1) + sigma(2, 2))) / P;
+  // Coulomb and the sign of the dissipation, from the stored forces and the DOF increment.
+  const double mu = s.material.mu;
+  double mean_fn = 0;
+  for (const auto& c : b.net.contacts) mean_fn += c.fn;
+  mean_fn = std::max(mean_fn / static_cast<double>(std::max<std::size_t>(1, b.net.contacts.size())), 1e-300);
+  const SparseMatrix G = rigidity_matrix(before.net);
+  const Eigen::VectorXd delta = G * t.dq;
+  rec.coulomb_excess = -1;
+  rec.min_slip_work = 0;
+  const double a = before.net.mean_diameter;
+  for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
+    const NetworkContact& c = b.net.contacts[k];
+    const Contact& sc = s.contacts[c.state_index];
+    if (c.status == ContactStatus::Open) ++rec.n_open;
+    if (sc.fn < 0) rec.coulomb_excess = std::max(rec.coulomb_excess, -sc.fn / mean_fn);
+    if (mu > 0) rec.coulomb_excess = std::max(rec.coulomb_excess, (sc.ft.norm() - mu * sc.fn) / (mu * mean_fn));
+    if (c.status != ContactStatus::Sliding) continue;
+    ++rec.n_sliding;
+    const NetworkContact& c0 = before.net.contacts[k];
+    if (c0.row < 0) continue;
+    const Vec3 dd = delta[c0.row] * c0.n + delta[c0.row + 1] * c0.t1 + delta[c0.row + 2] * c0.t2;
+    const Vec3 dut = dd - dd.dot(c0.n) * c0.n;
+    rec.min_slip_work = std::min(rec.min_slip_work, -sc.ft.dot(dut) / (mean_fn * a));
+  }
+  return rec;
+}
+
+}  // namespace
+
+PathResult StaticPath::run(const State& initial) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const PathSettings& set = settings_;
+  PathResult out;
+  const double P = require_equilibrium(initial);
+  out.pressure = P;
+  Base b;
+  b.state = initial;
+  NetworkSettings ns;
+  ns.strains = StrainDofs::Diagonal;
+  ns.all_sticking = false;
+  b.net = extract_network(initial, ns);
+  const double a = b.net.mean_diameter;
+  out.active_grains = b.net.dofs.active;
+  out.contacts = static_cast<int>(b.net.contacts.size());
+  // History as the MD engine seeds it from a state.
+  b.hist.resize(b.net.contacts.size());
+  for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
+    const NetworkContact& c = b.net.contacts[k];
+    ContactHistory& h = b.hist[k];
+    h.n = c.n;
+    h.ft = c.ft;
+    h.kt = c.kt;
+    h.touching = c.h > 0;
+    h.sliding = initial.contacts[c.state_index].sliding;
+  }
+  const Vec3 L0 = initial.cell.L;
+  const double V0 = initial.cell.volume();
+  const Mat3 sigma0 = contact_stress(initial);
+  // The lateral stresses held: the state's own (P within the equilibrium tolerance).
+  const double lateral = 0.5 * (sigma0(1, 1) + sigma0(2, 2));
+
+  Loading load;
+  load.sigma = Vec3(sigma0(0, 0), lateral, lateral);
+  {
+    Trial t0r = evaluate(b, Eigen::VectorXd::Zero(b.net.dofs.size()), load, a, P);
+    IncrementRecord rec = verify(b, b, t0r, load, P, L0, V0);
+    out.records.push_back(rec);
+  }
+
+  std::vector<double> turns = set.unload_at;
+  std::size_t next_turn = 0;
+  int direction = 1;
+  double q = (sigma0(0, 0) - lateral) / P;  // current q/P
+  const bool strain_control = set.control == PathControl::Strain;
+  double step = strain_control ? set.deps : set.dq;
+  const double nominal = step;
+  int halvings = 0;
+  out.end = PathEnd::MaxIncrements;
+  for (int inc = 0; inc < set.max_increments; ++inc) {
+    if (set.stop_requested && *set.stop_requested) {
+      out.end = PathEnd::Stopped;
+      out.reason = "stop requested";
+      break;
+    }
+    Loading l = load;
+    double q_target = q;
+    bool final_step = false;
+    if (strain_control) {
+      l.axis1_fixed = true;
+      l.e1 = direction * step;
+    } else {
+      const double goal = next_turn < turns.size() ? (direction > 0 ? turns[next_turn] : 0.0) : set.q_max;
+      q_target = q + direction * step;
+      if ((direction > 0 && q_target >= goal) || (direction < 0 && q_target <= goal)) {
+        q_target = goal;
+        final_step = next_turn >= turns.size();
+      }
+      l.sigma[0] = lateral + q_target * P;
+    }
+    NewtonOutcome nw = newton(b, l, set, a, P);
+    if (!nw.converged) {
+      if (halvings < set.max_halvings) {
+        step *= 0.5;
+        ++halvings;
+        --inc;
+        continue;
+      }
+      out.end = nw.singular ? PathEnd::Singular : PathEnd::NoEquilibrium;
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "no equilibrium of the network found from q/P = %.6g towards %.6g (increment halved %d times, "
+                    "last scaled residual %.3g): the network cannot carry the load (end of regime I)",
+                    q, strain_control ? q : q_target, halvings, nw.trial.scaled);
+      out.reason = buf;
+      break;
+    }
+    const Base before = b;
+    accept(b, nw.trial);
+    IncrementRecord rec = verify(before, b, nw.trial, l, P, L0, V0);
+    rec.iterations = nw.iterations;
+    rec.halvings = halvings;
+    out.records.push_back(rec);
+    const bool ok = rec.residual < set.verify_tol && rec.coulomb_excess <= 1e-9 && rec.min_slip_work >= -1e-12;
+    if (!ok) {
+      out.end = PathEnd::VerificationFailed;
+      char buf[400];
+      std::snprintf(buf, sizeof buf, "increment at q/P = %.6g failed the independent check: residual %.3g, "
+                    "Coulomb excess %.3g, slip work %.3g", rec.q_over_P, rec.residual, rec.coulomb_excess,
+                    rec.min_slip_work);
+      out.reason = buf;
+      break;
+    }
+    q = strain_control ? rec.q_over_P : q_target;
+    load.sigma = l.sigma;
+    if (strain_control) load.sigma[0] = rec.sigma[0];
+    // Grow the step back after a success.
+    if (halvings > 0) {
+      step = std::min(nominal, 2 * step);
+      --halvings;
+    }
+    if (strain_control) {
+      if (q >= set.q_max) {
+        out.end = PathEnd::ReachedQmax;
+        out.reason = "reached q-max";
+        break;
+      }
+      continue;
+    }
+    if (final_step) {
+      out.end = PathEnd::ReachedQmax;
+      out.reason = "reached q-max";
+      break;
+    }
+    if (next_turn < turns.size()) {
+      if (direction > 0 && q >= turns[next_turn]) direction = -1;
+      else if (direction < 0 && q <= 0.0) direction = 1, ++next_turn;
+    }
+  }
+  if (out.end == PathEnd::MaxIncrements) out.reason = "increment budget exhausted";
+  out.q_end = q;
+  out.final_state = b.state;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+void write_path_csv(const PathResult& r, const std::string& path) {
+  write_file_atomic(path, [&](std::ostream& o) {
+    o << "eps_a,eps_v,q_over_P,sigma_1,sigma_2,sigma_3,n_sliding,n_open,iterations,halvings,residual,"
+         "max_force,max_torque,stress_error,coulomb_excess,min_slip_work\n";
+    char buf[512];
+    for (const auto& x : r.records) {
+      std::snprintf(buf, sizeof buf, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
+                    x.eps_a, x.eps_v, x.q_over_P, x.sigma[0], x.sigma[1], x.sigma[2], x.n_sliding, x.n_open,
+                    x.iterations, x.halvings, x.residual, x.max_force, x.max_torque, x.stress_error,
+                    x.coulomb_excess, x.min_slip_work);
+      o << buf;
+    }
+  });
+}
+
+nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
+  nlohmann::json j;
+  j["end"] = to_string(r.end);
+  j["reason"] = r.reason;
+  j["reached_q_max"] = r.end == PathEnd::ReachedQmax;
+  j["q_over_P_end"] = r.q_end;
+  j["increments"] = r.records.empty() ? 0 : r.records.size() - 1;
+  j["pressure"] = r.pressure;
+  j["active_grains"] = r.active_grains;
+  j["contacts"] = r.contacts;
+  j["seconds"] = r.seconds;
+  if (!r.records.empty()) {
+    const auto& last = r.records.back();
+    j["last"] = {{"eps_a", last.eps_a}, {"eps_v", last.eps_v}, {"q_over_P", last.q_over_P},
+                 {"n_sliding", last.n_sliding}, {"n_open", last.n_open}, {"residual", last.residual}};
+    double worst = 0;
+    for (const auto& x : r.records) worst = std::max(worst, x.residual);
+    j["max_residual"] = worst;
+  }
+  j["settings"] = {{"control", s.control == PathControl::Stress ? "stress" : "strain"},
+                   {"q_max", s.q_max}, {"dq", s.dq}, {"deps", s.deps}, {"unload_at", s.unload_at},
+                   {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings}};
+  return j;
+}
+
+}  // namespace qg::statics
