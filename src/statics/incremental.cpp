@@ -44,6 +44,7 @@ struct Trial {
   std::vector<ContactHistory> hist;
   std::vector<ContactResponse> out;
   std::vector<Vec3> r;                 // new branch vectors
+  std::vector<double> slip_ratio;      // mu FN / |trial FT| of sliding contacts (1 otherwise)
   double scaled = 0;                   // max scaled residual
   double volume = 0;
 };
@@ -60,6 +61,30 @@ HertzMindlin static_law(const Material& m) {
   return law;
 }
 
+// The first half of update_contact's tangential law over one step, written out again for what the
+// law does not return: the force carried from the last state (rotated with the frame, twisted
+// with the pair, rescaled when KT falls) and the elastic trial before the Coulomb projection.
+// Kept in step with contact_law.hpp by the FD and path tests.
+struct TangentialTrial {
+  Vec3 carried = Vec3::Zero();  // ft before this step's increment
+  Vec3 trial = Vec3::Zero();    // carried - KT du_t
+  Vec3 dut = Vec3::Zero();      // tangential relative displacement of the step
+};
+TangentialTrial tangential_trial(const ContactHistory& before, const Vec3& r, double ri, double rj, const Vec3& dv,
+                                 const Vec3& wi, const Vec3& wj, double kt_new) {
+  TangentialTrial tt;
+  const PairGeometry geo = pair_geometry(r, ri, rj);
+  const Vec3 v_rel = dv - (geo.lever_i * wi + geo.lever_j * wj).cross(geo.n);
+  tt.dut = v_rel - v_rel.dot(geo.n) * geo.n;
+  if (before.touching) {
+    tt.carried = twist_about(MindlinTangential::rotate(before.ft, before.n, geo.n, 0.0), geo.n,
+                             0.5 * (wi + wj).dot(geo.n));
+    if (kt_new < before.kt) tt.carried *= kt_new / before.kt;
+  }
+  tt.trial = tt.carried - kt_new * tt.dut;
+  return tt;
+}
+
 Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, double a, double P) {
   const Network& net = b.net;
   const DofLayout& d = net.dofs;
@@ -71,6 +96,7 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
   t.hist = b.hist;
   t.out.resize(net.contacts.size());
   t.r.resize(net.contacts.size());
+  t.slip_ratio.assign(net.contacts.size(), 1.0);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(d.size());
   Vec3 virial = Vec3::Zero();
   for (std::size_t k = 0; k < net.contacts.size(); ++k) {
@@ -80,6 +106,14 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
     const ContactResponse& o = t.out[k] =
         update_contact(law, net.frictional, t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j],
                        du - E * c.r, gd.theta[c.i], gd.theta[c.j], 1.0, 1.0, t.hist[k]);
+    if (t.hist[k].sliding) {
+      // Consistent tangent of the projection: dft = mu dfn s - KT (mu FN / |ft_trial|) (1 - s s) du_t.
+      const TangentialTrial tt =
+          tangential_trial(b.hist[k], t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j], du - E * c.r,
+                           gd.theta[c.i], gd.theta[c.j], law.tangential.stiffness(o.kn));
+      const double tn = tt.trial.norm();
+      t.slip_ratio[k] = tn > 0 ? std::min(1.0, t.hist[k].ft.norm() / tn) : 1.0;
+    }
     g.segment<3>(d.translation(c.aj)) += o.f;
     g.segment<3>(d.translation(c.ai)) -= o.f;
     if (d.rotations) {
@@ -128,6 +162,9 @@ Network trial_network(const Base& b, const Trial& t) {
       c.status = ContactStatus::Frictionless;
     else
       c.status = h.sliding ? ContactStatus::Sliding : ContactStatus::Sticking;
+    // local_stiffness's sliding block is KT (1 - s s) across the slip: scaled by mu FN / |trial|
+    // it is the derivative of the projection (exact when the trial lies on the circle).
+    if (c.status == ContactStatus::Sliding) c.kt *= t.slip_ratio[k];
   }
   net.assign_rows();
   net.volume = t.volume;
@@ -215,6 +252,7 @@ void accept(Base& b, const Trial& t) {
   s.cell.L = F.diagonal().cwiseProduct(s.cell.L);
   for (auto& x : s.grains.x) x = s.cell.wrap(x);
   b.net = trial_network(b, t);
+  for (auto& c : b.net.contacts) c.kt = b.net.law.tangential.stiffness(c.kn);  // the law's KT, not the tangent's
   b.hist = t.hist;
   for (std::size_t k = 0; k < net.contacts.size(); ++k) {
     Contact& c = s.contacts[net.contacts[k].state_index];
@@ -248,8 +286,6 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
   double mean_fn = 0;
   for (const auto& c : b.net.contacts) mean_fn += c.fn;
   mean_fn = std::max(mean_fn / static_cast<double>(std::max<std::size_t>(1, b.net.contacts.size())), 1e-300);
-  const SparseMatrix G = rigidity_matrix(before.net);
-  const Eigen::VectorXd delta = G * t.dq;
   rec.coulomb_excess = -1;
   rec.min_slip_work = 0;
   const double a = before.net.mean_diameter;
@@ -261,11 +297,16 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
     if (mu > 0) rec.coulomb_excess = std::max(rec.coulomb_excess, (sc.ft.norm() - mu * sc.fn) / (mu * mean_fn));
     if (c.status != ContactStatus::Sliding) continue;
     ++rec.n_sliding;
+    // Plastic slip = tangential displacement minus its elastic part (ft_new - ft_carried) / -KT;
+    // the dissipation -ft_new . slip must be >= 0.
     const NetworkContact& c0 = before.net.contacts[k];
-    if (c0.row < 0) continue;
-    const Vec3 dd = delta[c0.row] * c0.n + delta[c0.row + 1] * c0.t1 + delta[c0.row + 2] * c0.t2;
-    const Vec3 dut = dd - dd.dot(c0.n) * c0.n;
-    rec.min_slip_work = std::min(rec.min_slip_work, -sc.ft.dot(dut) / (mean_fn * a));
+    const GrainDisplacements gd = to_grains(before.net, t.dq);
+    const Vec3 du = gd.u[c.j] - gd.u[c.i];
+    const double kt = before.net.law.tangential.stiffness(t.out[k].kn);
+    const TangentialTrial tt = tangential_trial(before.hist[k], t.r[k], s.grains.r[c.i], s.grains.r[c.j],
+                                                du - gd.strain * c0.r, gd.theta[c.i], gd.theta[c.j], kt);
+    const Vec3 slip = tt.dut + (sc.ft - tt.carried) / kt;
+    rec.min_slip_work = std::min(rec.min_slip_work, -sc.ft.dot(slip) / (mean_fn * a));
   }
   return rec;
 }
