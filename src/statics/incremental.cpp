@@ -199,7 +199,7 @@ SparseMatrix newton_matrix(const Network& net, const Loading& load, double regul
 
 struct NewtonOutcome {
   bool converged = false, singular = false;
-  int iterations = 0;
+  int iterations = 0, factorizations = 0;
   Trial trial;
 };
 
@@ -209,18 +209,26 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(d.size());
   if (load.axis1_fixed) dq[d.strain(0)] = load.e1;
   Trial t = evaluate(b, dq, load, a, P);
+  // Chord iterations: the LU of the tangent is reused while it still cuts the residual by 10x
+  // per iteration (a refactorization costs ~15 solves); otherwise the tangent is rebuilt.
   Eigen::UmfPackLU<SparseMatrix> lu;
+  SparseMatrix J;  // UmfPackLU keeps a reference to the matrix it factored: it must outlive the solves
+  bool fresh = false, have_lu = false;
   for (int it = 0; it < set.max_iterations; ++it) {
     if (t.scaled < set.tolerance) {
       res.converged = true;
       break;
     }
     res.iterations = it + 1;
-    const SparseMatrix J = newton_matrix(trial_network(b, t), load, set.regularization);
-    lu.compute(J);
-    if (lu.info() != Eigen::Success) {
-      res.singular = true;
-      break;
+    if (!have_lu) {
+      J = newton_matrix(trial_network(b, t), load, set.regularization);
+      lu.compute(J);
+      if (lu.info() != Eigen::Success) {
+        res.singular = true;
+        break;
+      }
+      have_lu = fresh = true;
+      ++res.factorizations;
     }
     const Eigen::VectorXd step = lu.solve(t.R);
     if (!step.allFinite()) {
@@ -234,7 +242,13 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       lambda *= 0.5;
       next = evaluate(b, t.dq + lambda * step, load, a, P);
     }
-    if (!(next.scaled < t.scaled)) break;  // no descent: give up on this increment
+    if (!(next.scaled < t.scaled)) {
+      if (fresh) break;  // no descent even with the current tangent: give up on this increment
+      have_lu = false;   // stale tangent: rebuild and retry from the same point
+      continue;
+    }
+    if (!(next.scaled < 0.1 * t.scaled)) have_lu = false;
+    fresh = false;
     t = std::move(next);
   }
   if (!res.converged && t.scaled < set.tolerance) res.converged = true;
