@@ -230,10 +230,20 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       have_lu = fresh = true;
       ++res.factorizations;
     }
-    const Eigen::VectorXd step = lu.solve(t.R);
+    Eigen::VectorXd step = lu.solve(t.R);
     if (!step.allFinite()) {
       res.singular = true;
       break;
+    }
+    // Trust region: at most 1e-3 of strain and 1e-2 a of grain motion per iteration. Without it a
+    // step from a near-singular tangent can land on the spurious root V -> 0 (every contact open,
+    // the stress residual V sigma vanishing with the volume).
+    {
+      double emax = 0, umax = 0;
+      for (int k = 0; k < 3; ++k) emax = std::max(emax, std::abs(step[d.strain(k)]));
+      for (int k = 0; k < 3 * d.active; ++k) umax = std::max(umax, std::abs(step[k]));
+      const double scale = std::min({1.0, 1e-3 / std::max(emax, 1e-300), 1e-2 * a / std::max(umax, 1e-300)});
+      step *= scale;
     }
     // Backtracking: accept the first fraction that lowers the scaled residual.
     double lambda = 1;
@@ -391,7 +401,8 @@ PathResult StaticPath::run(const State& initial) const {
     } else {
       const double goal = next_turn < turns.size() ? (direction > 0 ? turns[next_turn] : 0.0) : set.q_max;
       q_target = q + direction * step;
-      if ((direction > 0 && q_target >= goal) || (direction < 0 && q_target <= goal)) {
+      const double snap = 1e-9 * std::max(1.0, std::abs(goal));  // no sliver increment from round-off
+      if ((direction > 0 && q_target >= goal - snap) || (direction < 0 && q_target <= goal + snap)) {
         q_target = goal;
         final_step = next_turn >= turns.size();
       }
@@ -453,7 +464,7 @@ PathResult StaticPath::run(const State& initial) const {
     }
     if (next_turn < turns.size()) {
       if (direction > 0 && q >= turns[next_turn]) direction = -1;
-      else if (direction < 0 && q <= 0.0) direction = 1, ++next_turn;
+      else if (direction < 0 && q <= 0.0) direction = 1, ++next_turn;  // q was snapped onto the goal
     }
   }
   if (out.end == PathEnd::MaxIncrements) out.reason = "increment budget exhausted";

@@ -1,0 +1,178 @@
+// Static solver, milestone 3: incremental Coulomb-constrained equilibrium along triaxial paths.
+// Closed forms on the FCC lattice (sliding families, failure load), strain control past the
+// peak with contacts opening, reversibility below sliding, the initial slope against the
+// moduli on a real packing, a mechanism, a non-equilibrium input.
+// GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
+// AVX-512 headers where Eigen reduces dynamic-size vectors; the pragma must precede the includes.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "quasigran/analysis/packing.hpp"
+#include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/incremental.hpp"
+#include "quasigran/statics/lattices.hpp"
+#include "quasigran/statics/moduli.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace qg;
+using namespace qg::statics;
+
+namespace {
+
+const double kA = 1e-3;
+const double kMu = 0.3;
+
+// FCC under sigma_1 > sigma_2 = sigma_3 = P. By symmetry the motion stays affine; the 4 contact
+// families per grain with a component along axis 1 ((1,+-1,0), (1,0,+-1)) carry fn_A and a
+// tangential ft_A, the 2 lateral ones ((0,1,+-1)) only fn_B:
+//   sigma_11 = 2 sqrt2 (fn_A + ft_A) / s^2,  sigma_22 = sqrt2 (fn_A - ft_A + fn_B) / s^2.
+// Once the A families slide (ft_A = mu fn_A) the forces are statically determined, and the lattice
+// fails when fn_B reaches 0: q/P = 2 (1 + mu) / (1 - mu) - 1 = (1 + 3 mu) / (1 - mu) (rigid-grain
+// limit; deformable grains change the geometry by O(h/a)).
+double fcc_failure(double mu) { return (1 + 3 * mu) / (1 - mu); }
+
+PathResult run_path(const State& s, PathSettings set) { return StaticPath(std::move(set)).run(s); }
+
+}  // namespace
+
+TEST(StaticsPath, FccFailsAtTheClosedFormLoadWithTwoThirdsOfContactsSliding) {
+  for (double h : {1e-4 * kA, 1e-6 * kA}) {  // kappa ~ 1e4 and ~ 1e6 (very stiff grains)
+    const State s = fcc(2, kA, h, kMu);
+    PathSettings set;
+    set.q_max = 3;
+    set.dq = 0.25;
+    const PathResult r = run_path(s, set);
+    EXPECT_EQ(r.end, PathEnd::NoEquilibrium) << r.reason;
+    EXPECT_NEAR(r.q_end, fcc_failure(kMu), (h > 1e-6 * kA ? 3e-3 : 3e-4) * fcc_failure(kMu)) << "h/a " << h / kA;
+    const IncrementRecord& last = r.records.back();
+    EXPECT_EQ(last.n_sliding, 128);  // 4 of the 6 contacts per grain, 32 grains
+    EXPECT_EQ(last.n_open, 0);
+    EXPECT_LT(last.residual, 1e-8);
+    // Statically determined forces once sliding: fn_A from sigma_11, fn_B from sigma_22.
+    const State& f = r.final_state;
+    double fa = 0, fb = 0;
+    int na = 0, nb = 0;
+    for (const auto& c : f.contacts) {
+      const Vec3 n = f.cell.min_image(f.grains.x[c.j] - f.grains.x[c.i]).normalized();
+      if (std::abs(n[0]) > 0.5) {
+        fa += c.fn, ++na;
+        EXPECT_NEAR(c.ft.norm(), kMu * c.fn, 1e-9 * c.fn);
+      } else {
+        fb += c.fn, ++nb;
+      }
+    }
+    fa /= na;
+    fb /= nb;
+    const Mat3 sigma = contact_stress(f);
+    // sigma_11 / sigma_22 from the family forces (geometry of the strained cell to O(h/a)).
+    const double ratio = 2 * (1 + kMu) * fa / ((1 - kMu) * fa + fb);
+    EXPECT_NEAR(sigma(0, 0) / sigma(1, 1), ratio, 2e-3 * ratio);
+    EXPECT_LT(fb, 0.05 * fa);  // the lateral family is almost unloaded at failure
+  }
+}
+
+// Strain control passes the peak: q stays on the plateau of the failed lattice while the lateral
+// family opens (an increment that opens contacts), every contact sliding or open, and the
+// sample dilates.
+TEST(StaticsPath, StrainControlPassesThePeakAndOpensContacts) {
+  const State s = fcc(2, kA, 1e-4 * kA, kMu);
+  PathSettings set;
+  set.control = PathControl::Strain;
+  set.deps = 4e-5;
+  set.q_max = 10;  // never reached
+  set.max_increments = 12;
+  const PathResult r = run_path(s, set);
+  EXPECT_EQ(r.end, PathEnd::MaxIncrements) << r.reason;
+  ASSERT_EQ(r.records.size(), 13u);
+  const IncrementRecord& last = r.records.back();
+  EXPECT_EQ(last.n_open, 64);
+  EXPECT_EQ(last.n_sliding, 128);
+  EXPECT_NEAR(last.q_over_P, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
+  double eps_v_max = 0;
+  for (const auto& x : r.records) {
+    eps_v_max = std::max(eps_v_max, x.eps_v);
+    EXPECT_LT(x.residual, 1e-8);
+    EXPECT_GE(x.min_slip_work, 0.0);
+  }
+  EXPECT_LT(last.eps_v, eps_v_max - 1e-5);  // dilation after the peak
+}
+
+// Load to q = 0.5 P, unload to 0, reload to 0.6 P. Frictionless, the response is elastic and
+// retraces exactly. With friction and no sliding it does not quite: the law rescales FT by
+// KT(h)/KT(h_old) when KT falls (SPEC §2), so the tangential forces built on loading are not all
+// recovered on unloading: a small residual strain, as the law implies.
+TEST(StaticsPath, UnloadingRetracesWithoutFrictionOnly) {
+  for (double mu : {0.0, kMu}) {
+    const State s = fcc(2, kA, 1e-4 * kA, mu);
+    PathSettings set;
+    set.dq = 0.1;
+    set.unload_at = {0.5};
+    set.q_max = 0.6;
+    const PathResult r = run_path(s, set);
+    EXPECT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+    // 0 -> 0.5 (5 increments) -> 0 (5) -> 0.6 (6).
+    ASSERT_EQ(r.records.size(), 17u);
+    EXPECT_NEAR(r.records[10].q_over_P, 0, 1e-9);
+    for (const auto& x : r.records) EXPECT_EQ(x.n_sliding, 0);
+    const double top = r.records[5].eps_a;
+    if (mu == 0) {
+      EXPECT_NEAR(r.records[10].eps_a, 0, 1e-8 * top);
+      EXPECT_NEAR(r.records[3].eps_a, r.records[7].eps_a, 1e-8 * top);  // q = 0.3 up and down
+    } else {
+      EXPECT_GT(r.records[10].eps_a, 1e-4 * top);
+      EXPECT_LT(r.records[10].eps_a, 0.05 * top);
+    }
+  }
+}
+
+// On a real packing: the initial slope dq/deps_a equals E_m of `moduli` (same network, all
+// contacts sticking at the start), and every increment passes the independent checks.
+TEST(StaticsPath, InitialSlopeOfAPackingEqualsItsYoungModulus) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/A-1-100000.state");
+  ModuliSettings ms;
+  ms.strains = StrainDofs::Diagonal;
+  ModuliSolver mod(ms);
+  mod.compute(s);
+  ASSERT_EQ(mod.info(), Eigen::Success);
+  PathSettings set;
+  set.q_max = 0.01;
+  set.dq = 0.005;
+  const PathResult r = run_path(s, set);
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  ASSERT_EQ(r.records.size(), 3u);
+  const double P = r.pressure;
+  const double slope = (r.records[1].q_over_P - r.records[0].q_over_P) * P / r.records[1].eps_a;
+  EXPECT_NEAR(slope, mod.result().exact.E_m, 0.01 * mod.result().exact.E_m);
+  for (std::size_t k = 1; k < r.records.size(); ++k) {
+    EXPECT_LT(r.records[k].residual, 1e-8);
+    EXPECT_LE(r.records[k].coulomb_excess, 1e-9);
+  }
+  std::printf("E_m (moduli) %.5g MPa, initial static slope %.5g MPa, %.2f s for 2 increments\n",
+              mod.result().exact.E_m / 1e6, slope / 1e6, r.seconds);
+}
+
+// Chains along axis 1: no lateral contact, no lateral stiffness: the tangent is singular and the
+// path stops at once, saying so, instead of returning a made-up state.
+TEST(StaticsPath, MechanismStopsThePathWithAReason) {
+  const State s = orthorhombic_lattice(3, Vec3(kA - 1e-4 * kA, 1.3 * kA, 1.3 * kA), kA, kMu);
+  PathSettings set;
+  set.q_max = 0.5;
+  set.dq = 0.1;
+  set.max_halvings = 2;
+  const PathResult r = run_path(s, set);
+  EXPECT_TRUE(r.end == PathEnd::Singular || r.end == PathEnd::NoEquilibrium) << to_string(r.end);
+  EXPECT_EQ(r.records.size(), 1u);
+  EXPECT_FALSE(r.reason.empty());
+}
+
+TEST(StaticsPath, NonEquilibriumInputIsRefusedWithTheResidual) {
+  State s = read_state(std::string(QG_DATA_DIR) + "/states/A-1-10000.state");
+  s.contacts[0].fn *= 3;
+  try {
+    run_path(s, {});
+    FAIL() << "accepted a state out of equilibrium";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not in equilibrium: max net force"), std::string::npos) << e.what();
+  }
+}
