@@ -3,7 +3,9 @@
 // GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
 // AVX-512 headers where Eigen reduces dynamic-size vectors; the pragma must precede the includes.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "quasigran/analysis/packing.hpp"
 #include "quasigran/core/contacts_from_geometry.hpp"
+#include "quasigran/md/engine.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/lattices.hpp"
 #include "quasigran/statics/moduli.hpp"
@@ -161,4 +163,55 @@ TEST(StaticsModuli, FreeSpinsInAPackingAndRegularizationEffect) {
   EXPECT_LT(r.exact.shear, r.voigt.shear);
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(r.C_voigt - r.C);
   EXPECT_GT(eig.eigenvalues()[0], -1e-9 * r.C(0, 0));
+}
+
+namespace {
+// Contact stress of the state after an axial strain e applied by the MD engine (NCC, cell fixed
+// laterally) through the strain rate over `ramp` steps, then relaxed with damping to force and
+// torque balance < 1e-7 a^2 P. Through the strain rate, so that the incremental tangential law
+// sees the affine displacement (a jump of the positions would load only the normal springs).
+Mat3 md_relaxed_stress(State s, double e) {
+  s.material.zeta = 0.7;
+  Control fixed;
+  for (auto& a : fixed.axis) a = {AxisMode::StrainRate, 0.0};
+  s.control = fixed;
+  for (auto& v : s.grains.v) v.setZero();
+  for (auto& w : s.grains.w) w.setZero();
+  md::Settings set;
+  set.ncc = true;
+  set.pressure_scale = contact_stress(s).trace() / 3;
+  md::Engine eng(s, set);
+  const long ramp = 2000;
+  Control loading = fixed;
+  loading.axis[0] = {AxisMode::StrainRate, e / (static_cast<double>(ramp) * eng.dt())};
+  eng.set_control(loading);
+  eng.run(ramp);
+  eng.set_control(fixed);
+  for (long k = 0; k < 100000; k += 500) {
+    eng.run(500);
+    const auto eq = eng.equilibrium();
+    if (eq.force < 1e-7 && eq.torque < 1e-7) break;
+  }
+  EXPECT_LT(eng.equilibrium().force, 1e-7);
+  return eng.stress();
+}
+}  // namespace
+
+// One contact law, two uses, at the level of the moduli: the MD engine (NCC, damped relaxation)
+// after +-1e-6 axial strain gives the first column of the condensed stiffness tensor.
+TEST(StaticsModuli, FirstColumnAgreesWithMdRelaxation) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/A-1-100000.state");
+  ModuliSettings ms;
+  ms.strains = StrainDofs::Diagonal;
+  ModuliSolver solver(ms);
+  solver.compute(s);
+  ASSERT_EQ(solver.info(), Eigen::Success);
+  const Eigen::MatrixXd& C = solver.result().C;
+  const double e = 1e-6;  // central difference: the initial imbalance and the quadratic terms cancel
+  const Mat3 sp = md_relaxed_stress(s, e), sm = md_relaxed_stress(s, -e);
+  for (int a = 0; a < 3; ++a) {
+    const double md = (sp(a, a) - sm(a, a)) / (2 * e);
+    EXPECT_NEAR(md, C(a, 0), 0.01 * C(0, 0)) << "C" << a + 1 << "1";
+    std::printf("C%d1: MD %.5g MPa, static %.5g MPa\n", a + 1, md / 1e6, C(a, 0) / 1e6);
+  }
 }
