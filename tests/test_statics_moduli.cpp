@@ -215,3 +215,16 @@ TEST(StaticsModuli, FirstColumnAgreesWithMdRelaxation) {
     std::printf("C%d1: MD %.5g MPa, static %.5g MPa\n", a + 1, md / 1e6, C(a, 0) / 1e6);
   }
 }
+
+// A nearly isostatic network: the A state at 10 kPa without friction has about 3 N* contacts
+// (frictionless isostaticity). Its moduli are defined (no mechanism), but the shear modulus nearly
+// vanishes against the bulk one, while the affine estimate knows nothing of it.
+TEST(StaticsModuli, NearlyIsostaticFrictionlessNetworkHasVanishingShear) {
+  State s = read_state(std::string(QG_DATA_DIR) + "/states/A-1-10000.state");
+  s.material.mu = 0;
+  const ModuliResult r = moduli_of(s);
+  EXPECT_NEAR(r.contacts, 3 * r.active_grains, 0.02 * 3 * r.active_grains);  // measured 1469 vs 1455
+  EXPECT_FALSE(r.mechanism);
+  EXPECT_LT(r.exact.shear, 0.05 * r.exact.bulk);  // measured 0.017
+  EXPECT_GT(r.voigt.shear, 0.5 * r.voigt.bulk);   // measured 0.60
+}
