@@ -37,3 +37,13 @@ qg_cli_error(scene_triax_missing_state "triax_missing_state.scene:3.*'state'.*no
 qg_cli_error(scene_triax_bad_list "triax_bad_list.scene:2.*'pressures'.*abc" run ${QG_BAD}/triax_bad_list.scene)
 qg_cli_error(scene_triax_bad_protocol "unknown protocol 'B'" run ${QG_BAD}/triax_bad_protocol.scene)
 qg_cli_error(scene_unknown_job "unknown job" run ${QG_BAD}/unknown_job.scene)
+# Static solver (moduli, static): inputs it must refuse.
+qg_cli_error(moduli_missing_file "missing file|no such file|cannot open" moduli ${QG_BAD}/does_not_exist.state)
+qg_cli_error(moduli_not_in_equilibrium "not in equilibrium: max net force" moduli ${QG_BAD}/not_in_equilibrium.state)
+qg_cli_error(moduli_bad_regularization "regularization" moduli ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --regularization -1)
+qg_cli_error(static_missing_file "missing file|no such file|cannot open" static ${QG_BAD}/does_not_exist.state --q-max 0.5)
+qg_cli_error(static_not_in_equilibrium "not in equilibrium: max net force" static ${QG_BAD}/not_in_equilibrium.state --q-max 0.5)
+qg_cli_error(static_unknown_path "path" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --path oedometric --q-max 0.5)
+qg_cli_error(static_unload_above_qmax "unload-at" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max 0.5 --unload-at 0.7)
+qg_cli_error(static_dq_and_increments "--dq or --increments" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max 0.5 --dq 0.1 --increments 5)
+qg_cli_error(static_negative_qmax "q-max" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max -1)
