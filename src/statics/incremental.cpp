@@ -8,6 +8,7 @@
 #include "quasigran/statics/condensation.hpp"
 #include "quasigran/statics/stiffness.hpp"
 
+#include <Eigen/CholmodSupport>
 #include <Eigen/UmfPackSupport>
 #include <chrono>
 #include <cmath>
@@ -173,9 +174,10 @@ Network trial_network(const Base& b, const Trial& t) {
 
 // Newton matrix -dR/dq: K (+ geometric) + d(V sigma)/de on the strain diagonal, the grain block
 // shifted by s (floppy modes), identity on a prescribed strain.
-SparseMatrix newton_matrix(const Network& net, const Loading& load, double regularization) {
+SparseMatrix newton_matrix(const Network& net, const Loading& load, double regularization, bool symmetric) {
   StiffnessSettings ks;
-  ks.geometric = true;
+  ks.geometric = !symmetric;
+  ks.symmetric_sliding = symmetric;
   SparseMatrix K = assemble_stiffness(net, ks).K;
   const DofLayout& d = net.dofs;
   double mean_diag = 0;
@@ -209,29 +211,52 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(d.size());
   if (load.axis1_fixed) dq[d.strain(0)] = load.e1;
   Trial t = evaluate(b, dq, load, a, P);
-  // Chord iterations: the LU of the tangent is reused while it still cuts the residual by 10x
-  // per iteration (a refactorization costs ~15 solves); otherwise the tangent is rebuilt.
+  // Tangents, cheapest first. (1) symmetric: G^T k G without the sliding coupling and without
+  // K_geo, factored by CHOLMOD (LLT, ~3x faster than UMFPACK at 500 grains, far more at 4000);
+  // an approximate Newton matrix, so it converges linearly. (2) consistent: the exact tangent
+  // (sliding coupling, K_geo; not symmetric), UMFPACK LU. Chord iterations: a factorization is
+  // reused while it cuts the residual 10x per iteration; when fresh symmetric ones do not (twice),
+  // or give no descent, the consistent tangent takes over for the rest of the increment.
   Eigen::UmfPackLU<SparseMatrix> lu;
-  SparseMatrix J;  // UmfPackLU keeps a reference to the matrix it factored: it must outlive the solves
-  bool fresh = false, have_lu = false;
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt;
+  llt.cholmod().print = 0;  // a failed LLT is expected (indefinite tangent) and handled: no stderr line
+  SparseMatrix J;  // the factorizations keep a reference to the matrix: it must outlive the solves
+  bool symmetric = set.symmetric_first, fresh = false, have = false;
+  int slow_symmetric = 0;
   for (int it = 0; it < set.max_iterations; ++it) {
     if (t.scaled < set.tolerance) {
       res.converged = true;
       break;
     }
     res.iterations = it + 1;
-    if (!have_lu) {
-      J = newton_matrix(trial_network(b, t), load, set.regularization);
-      lu.compute(J);
-      if (lu.info() != Eigen::Success) {
+    if (!have) {
+      J = newton_matrix(trial_network(b, t), load, set.regularization, symmetric);
+      bool ok;
+      if (symmetric) {
+        llt.compute(J);
+        ok = llt.info() == Eigen::Success;
+        if (!ok) {  // not positive definite after all: use the consistent tangent
+          symmetric = false;
+          --it;
+          continue;
+        }
+      } else {
+        lu.compute(J);
+        ok = lu.info() == Eigen::Success;
+      }
+      if (!ok) {
         res.singular = true;
         break;
       }
-      have_lu = fresh = true;
+      have = fresh = true;
       ++res.factorizations;
     }
-    Eigen::VectorXd step = lu.solve(t.R);
+    Eigen::VectorXd step = symmetric ? Eigen::VectorXd(llt.solve(t.R)) : Eigen::VectorXd(lu.solve(t.R));
     if (!step.allFinite()) {
+      if (symmetric) {
+        symmetric = have = false;
+        continue;
+      }
       res.singular = true;
       break;
     }
@@ -252,12 +277,17 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       lambda *= 0.5;
       next = evaluate(b, t.dq + lambda * step, load, a, P);
     }
-    if (!(next.scaled < t.scaled)) {
-      if (fresh) break;  // no descent even with the current tangent: give up on this increment
-      have_lu = false;   // stale tangent: rebuild and retry from the same point
+    const bool descent = next.scaled < t.scaled, fast = next.scaled < 0.1 * t.scaled;
+    const bool was_symmetric = symmetric;
+    // The approximate tangent is not enough here: after no descent, or two slow steps from fresh
+    // factorizations (one slow step is also what the Hertz nonlinearity alone can give).
+    if (fresh && symmetric && (!descent || (!fast && ++slow_symmetric >= 2))) symmetric = have = false;
+    if (!descent) {
+      if (fresh && !was_symmetric) break;  // no descent even with a fresh exact tangent: give up
+      have = false;                        // stale or approximate: refactor and retry from here
       continue;
     }
-    if (!(next.scaled < 0.1 * t.scaled)) have_lu = false;
+    if (!fast) have = false;
     fresh = false;
     t = std::move(next);
   }

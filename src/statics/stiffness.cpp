@@ -18,7 +18,7 @@ Mat3 cross_matrix(const Vec3& v) {
 }
 
 // Local 3x3 (or 1x1) stiffness of one contact in its frame (n, t1, t2).
-Mat3 local_block(const Network& net, const NetworkContact& c) {
+Mat3 local_block(const Network& net, const NetworkContact& c, bool symmetric_sliding) {
   Mat3 k = Mat3::Zero();
   k(0, 0) = c.kn;
   if (c.status == ContactStatus::Sticking) {
@@ -27,7 +27,7 @@ Mat3 local_block(const Network& net, const NetworkContact& c) {
     const double ftn = c.ft.norm();
     Eigen::Vector2d s = Eigen::Vector2d::Zero();
     if (ftn > 0) s = Eigen::Vector2d(c.ft.dot(c.t1), c.ft.dot(c.t2)) / ftn;
-    k.block<2, 1>(1, 0) = net.material.mu * c.kn * s;
+    if (!symmetric_sliding) k.block<2, 1>(1, 0) = net.material.mu * c.kn * s;
     k.block<2, 2>(1, 1) = c.kt * (Eigen::Matrix2d::Identity() - s * s.transpose());
   }
   return k;
@@ -112,12 +112,12 @@ Eigen::MatrixXd geometric_block(const DofLayout& d, const NetworkContact& c) {
 
 }  // namespace
 
-SparseMatrix local_stiffness(const Network& net) {
+SparseMatrix local_stiffness(const Network& net, bool symmetric_sliding) {
   Triplets t;
   for (const auto& c : net.contacts) {
     const int nr = c.rows();
     if (!nr) continue;
-    const Mat3 k = local_block(net, c);
+    const Mat3 k = local_block(net, c, symmetric_sliding);
     for (int a = 0; a < nr; ++a)
       for (int b = 0; b < nr; ++b)
         if (k(a, b) != 0.0) t.emplace_back(c.row + a, c.row + b, k(a, b));
@@ -145,7 +145,7 @@ SparseMatrix geometric_stiffness(const Network& net) {
 Stiffness assemble_stiffness(const Network& net, const StiffnessSettings& settings) {
   Stiffness s;
   s.G = rigidity_matrix(net);
-  s.k = local_stiffness(net);
+  s.k = local_stiffness(net, settings.symmetric_sliding);
   const SparseMatrix Gt = s.G.transpose();
   s.K = Gt * (s.k * s.G);
   s.main_norm = s.K.norm();

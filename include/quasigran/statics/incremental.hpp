@@ -41,6 +41,7 @@ struct PathSettings {
   int max_halvings = 8;
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
+  bool symmetric_first = true;   // try the symmetric CHOLMOD tangent before the exact UMFPACK one
   const bool* stop_requested = nullptr;
 };
 

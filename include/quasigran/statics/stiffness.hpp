@@ -29,6 +29,9 @@ namespace qg::statics {
 
 struct StiffnessSettings {
   bool geometric = false;  // add K_geo
+  // Drop the sliding block's coupling mu KN s (tangential force following the normal one): what
+  // is left is symmetric positive semidefinite, for CHOLMOD (an approximate Newton tangent).
+  bool symmetric_sliding = false;
 };
 
 struct Stiffness {
@@ -40,7 +43,7 @@ struct Stiffness {
   double geometric_ratio() const { return main_norm > 0 ? geometric_norm / main_norm : 0.0; }
 };
 
-SparseMatrix local_stiffness(const Network& net);
+SparseMatrix local_stiffness(const Network& net, bool symmetric_sliding = false);
 SparseMatrix geometric_stiffness(const Network& net);
 Stiffness assemble_stiffness(const Network& net, const StiffnessSettings& settings = {});
 
