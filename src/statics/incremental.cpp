@@ -205,12 +205,20 @@ struct NewtonOutcome {
   Trial trial;
 };
 
-NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set, double a, double P) {
+NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set, double a, double P,
+                     const Eigen::VectorXd& guess) {
   NewtonOutcome res;
   const DofLayout& d = b.net.dofs;
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(d.size());
   if (load.axis1_fixed) dq[d.strain(0)] = load.e1;
   Trial t = evaluate(b, dq, load, a, P);
+  // Predictor: the previous increment, scaled to this one, when it starts closer than dq = 0.
+  if (guess.size() == dq.size()) {
+    Eigen::VectorXd g = guess;
+    if (load.axis1_fixed) g[d.strain(0)] = load.e1;
+    Trial tg = evaluate(b, g, load, a, P);
+    if (tg.scaled < t.scaled) t = std::move(tg);
+  }
   // Tangents, cheapest first. (1) symmetric: G^T k G without the sliding coupling and without
   // K_geo, factored by CHOLMOD (LLT, ~3x faster than UMFPACK at 500 grains, far more at 4000);
   // an approximate Newton matrix, so it converges linearly. (2) consistent: the exact tangent
@@ -415,6 +423,9 @@ PathResult StaticPath::run(const State& initial) const {
   double step = strain_control ? set.deps : set.dq;
   const double nominal = step;
   int halvings = 0;
+  Eigen::VectorXd last_dq;
+  double last_step = step;
+  int last_direction = direction;
   out.end = PathEnd::MaxIncrements;
   for (int inc = 0; inc < set.max_increments; ++inc) {
     if (set.stop_requested && *set.stop_requested) {
@@ -438,7 +449,10 @@ PathResult StaticPath::run(const State& initial) const {
       }
       l.sigma[0] = lateral + q_target * P;
     }
-    NewtonOutcome nw = newton(b, l, set, a, P);
+    // Previous increment as predictor, scaled by the ratio of the load steps (same direction only).
+    Eigen::VectorXd guess;
+    if (last_dq.size() && last_direction == direction) guess = (step / last_step) * last_dq;
+    NewtonOutcome nw = newton(b, l, set, a, P, guess);
     if (!nw.converged) {
       if (halvings < set.max_halvings) {
         step *= 0.5;
@@ -457,6 +471,9 @@ PathResult StaticPath::run(const State& initial) const {
     }
     const Base before = b;
     accept(b, nw.trial);
+    last_dq = nw.trial.dq;
+    last_step = step;
+    last_direction = direction;
     IncrementRecord rec = verify(before, b, nw.trial, l, P, L0, V0);
     rec.iterations = nw.iterations;
     rec.halvings = halvings;
