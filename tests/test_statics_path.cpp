@@ -113,7 +113,7 @@ TEST(StaticsPath, UnloadingRetracesWithoutFrictionOnly) {
     EXPECT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
     // 0 -> 0.5 (5 increments) -> 0 (5) -> 0.6 (6).
     ASSERT_EQ(r.records.size(), 17u);
-    EXPECT_NEAR(r.records[10].q_over_P, 0, 1e-9);
+    EXPECT_NEAR(r.records[10].q_over_P, 0, 1e-8);  // Newton tolerance 1e-9 on each stress
     for (const auto& x : r.records) EXPECT_EQ(x.n_sliding, 0);
     const double top = r.records[5].eps_a;
     if (mu == 0) {
