@@ -10,8 +10,11 @@
 #include "quasigran/md/gas.hpp"
 #include "quasigran/md/prepare.hpp"
 #include "quasigran/md/triaxial.hpp"
+#include "quasigran/statics/incremental.hpp"
+#include "quasigran/statics/moduli.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -178,12 +181,90 @@ int run_triax_scene(const Scene& scene) {
   return 0;
 }
 
+// q/P of the first loading branch of an MD test at axial strain e (linear interpolation); NaN past it.
+double md_q_at(const std::vector<md::TriaxialRow>& rows, double e) {
+  for (std::size_t k = 1; k < rows.size() && rows[k].branch == 0; ++k)
+    if (rows[k - 1].eps_a <= e && e <= rows[k].eps_a && rows[k].eps_a > rows[k - 1].eps_a) {
+      const double t = (e - rows[k - 1].eps_a) / (rows[k].eps_a - rows[k - 1].eps_a);
+      return rows[k - 1].q_over_p + t * (rows[k].q_over_p - rows[k - 1].q_over_p);
+    }
+  return std::nan("");
+}
+
+// The static solver's regime I prediction on one state beside its MD NCC cross-check: both paths,
+// E_m from `moduli` against MD's initial slope, the largest difference in q/P at equal eps_a.
+int run_static_vs_md_scene(const Scene& scene) {
+  scene.require_known({"job", "state", "q_max", "dq", "inertia", "zeta", "out"});
+  const std::string state_file = scene.text("state", "data/states/A-1-100000.state");
+  const fs::path out = scene.text("out", "results/default");
+  fs::create_directories(out);
+  const State initial = read_state(state_file);
+
+  statics::ModuliSettings ms;
+  ms.strains = statics::StrainDofs::Diagonal;
+  statics::ModuliSolver moduli(ms);
+  moduli.compute(initial);
+  if (moduli.info() != Eigen::Success) throw Error("moduli: the condensation failed on " + state_file);
+  const double E_m = moduli.result().exact.E_m;
+
+  statics::PathSettings ps;
+  ps.q_max = scene.number("q_max", 0.8);
+  ps.dq = scene.number("dq", 0.05);
+  ps.stop_requested = &g_stop;
+  std::fprintf(stderr, "static: %s to q/P = %g in steps of %g\n", state_file.c_str(), ps.q_max, ps.dq);
+  const statics::PathResult path = statics::StaticPath(ps).run(initial);
+  statics::write_path_csv(path, (out / "static.csv").string());
+
+  State md_state = initial;
+  md_state.material.zeta = scene.number("zeta", 0.7);
+  md::Settings settings;
+  settings.ncc = true;
+  md::TriaxialOptions test;
+  test.inertia = scene.number("inertia", 1e-5);
+  test.strain_max = 1.05 * path.records.back().eps_a;
+  test.stop_requested = &g_stop;
+  std::fprintf(stderr, "MD NCC: I = %g to eps_a = %.4g\n", test.inertia, test.strain_max);
+  const md::TriaxialResult md_run = md::run_triaxial(md_state, test, settings);
+  md::write_triaxial_csv(md_run.rows, (out / "md_ncc.csv").string());
+  const nlohmann::json md_summary = md_run.summary();
+
+  double worst = 0, worst_at = 0;
+  for (const auto& rec : path.records) {
+    const double q_md = md_q_at(md_run.rows, rec.eps_a);
+    if (std::isfinite(q_md) && std::abs(q_md - rec.q_over_P) > worst) worst = std::abs(q_md - rec.q_over_P), worst_at = rec.q_over_P;
+  }
+  const double e_md = md_summary["initial_tangent_modulus"].is_number() ? md_summary["initial_tangent_modulus"].get<double>() : std::nan("");
+  const json report = {{"state", state_file},
+                       {"static", {{"end", statics::to_string(path.end)}, {"reason", path.reason}, {"q_over_P_end", path.q_end},
+                                   {"eps_a_end", path.records.back().eps_a}, {"eps_v_end", path.records.back().eps_v},
+                                   {"increments", path.records.size() - 1}, {"seconds", path.seconds}}},
+                       {"md_ncc", {{"inertia", test.inertia}, {"steps", md_run.steps}, {"seconds", md_run.wall_seconds},
+                                   {"initial_tangent_modulus", md_summary["initial_tangent_modulus"]}}},
+                       {"E_m_static", E_m},
+                       {"E_m_over_md_initial_slope", E_m / e_md},
+                       {"max_abs_q_over_P_difference", worst},
+                       {"at_q_over_P", worst_at}};
+  write_file_atomic((out / "static_vs_md.json").string(), [&](std::ostream& o) { o << report.dump(2) << '\n'; });
+  const std::string plot = std::string(QG_SCRIPTS_DIR) + "/plot_static_vs_md.py '" + out.string() + "'";
+  if (std::system(plot.c_str()) != 0) std::fprintf(stderr, "warning: plotting failed (%s)\n", plot.c_str());
+  std::printf("state            %s\n", state_file.c_str());
+  std::printf("static solver    %s at q/P = %.4f: eps_a %.5g, eps_v %.5g, %zu increments, %.1f s\n",
+              statics::to_string(path.end), path.q_end, path.records.back().eps_a, path.records.back().eps_v,
+              path.records.size() - 1, path.seconds);
+  std::printf("MD NCC           I = %g, %ld steps, %.1f s\n", test.inertia, md_run.steps, md_run.wall_seconds);
+  std::printf("E_m              %.5g MPa (moduli) vs %.5g MPa (MD initial slope): ratio %.4f\n", E_m / 1e6, e_md / 1e6, E_m / e_md);
+  std::printf("agreement        max |q/P static - q/P MD| = %.4f (at q/P = %.3f) over the static path\n", worst, worst_at);
+  std::printf("figure           %s\n", (out / "static_vs_md.png").c_str());
+  return path.end == statics::PathEnd::ReachedQmax ? 0 : 2;
+}
+
 int run_scene(const std::string& path) {
   const Scene scene = Scene::read(path);
   const std::string job = scene.text("job", "compress");
   if (job == "compress") return run_compress_scene(scene);
   if (job == "triax") return run_triax_scene(scene);
-  throw Error(path + ": unknown job '" + job + "' (known: compress, triax)");
+  if (job == "static_vs_md") return run_static_vs_md_scene(scene);
+  throw Error(path + ": unknown job '" + job + "' (known: compress, triax, static_vs_md)");
 }
 
 }  // namespace
