@@ -145,14 +145,7 @@ Network trial_network(const Base& b, const Trial& t) {
   for (std::size_t k = 0; k < net.contacts.size(); ++k) {
     NetworkContact& c = net.contacts[k];
     const ContactHistory& h = t.hist[k];
-    const PairGeometry geo = pair_geometry(t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j]);
-    c.r = t.r[k];
-    c.n = geo.n;
-    contact_frame(c.n, c.t1, c.t2);
-    c.dist = geo.dist;
-    c.h = geo.h;
-    c.lever_i = geo.lever_i;
-    c.lever_j = geo.lever_j;
+    c.set_geometry(t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j]);
     c.kn = t.out[k].kn;
     c.kt = net.law.tangential.stiffness(c.kn);
     c.fn = t.out[k].fn_el;

@@ -22,11 +22,9 @@ const char* to_string(ContactStatus s) {
   return "?";
 }
 
-namespace {
-
 // A tangent basis that depends only on n (deterministic, well conditioned): t1 is n crossed with
 // the coordinate axis least aligned with n.
-void tangent_frame(const Vec3& n, Vec3& t1, Vec3& t2) {
+void contact_frame(const Vec3& n, Vec3& t1, Vec3& t2) {
   int k = 0;
   for (int a = 1; a < 3; ++a)
     if (std::abs(n[a]) < std::abs(n[k])) k = a;
@@ -34,9 +32,17 @@ void tangent_frame(const Vec3& n, Vec3& t1, Vec3& t2) {
   t2 = n.cross(t1);
 }
 
-}  // namespace
-
-void contact_frame(const Vec3& n, Vec3& t1, Vec3& t2) { tangent_frame(n, t1, t2); }
+void NetworkContact::set_geometry(const Vec3& branch, double ri, double rj) {
+  const PairGeometry geo = pair_geometry(branch, ri, rj);
+  r = branch;
+  n = geo.n;
+  contact_frame(n, t1, t2);
+  dist = geo.dist;
+  h = geo.h;
+  r_eff = geo.r_eff;
+  lever_i = geo.lever_i;
+  lever_j = geo.lever_j;
+}
 
 void Network::assign_rows() {
   rows = 0;
@@ -88,16 +94,8 @@ Network extract_network(const State& s, const NetworkSettings& settings) {
     nc.j = c.j;
     nc.ai = ai;
     nc.aj = aj;
-    nc.r = s.cell.min_image(s.grains.x[c.j] - s.grains.x[c.i]);
-    const PairGeometry geo = pair_geometry(nc.r, s.grains.r[c.i], s.grains.r[c.j]);
-    nc.n = geo.n;
-    tangent_frame(nc.n, nc.t1, nc.t2);
-    nc.dist = geo.dist;
-    nc.h = geo.h;
-    nc.r_eff = geo.r_eff;
-    nc.lever_i = geo.lever_i;
-    nc.lever_j = geo.lever_j;
-    nc.kn = net.law.normal.stiffness(geo.h, geo.r_eff);
+    nc.set_geometry(s.cell.min_image(s.grains.x[c.j] - s.grains.x[c.i]), s.grains.r[c.i], s.grains.r[c.j]);
+    nc.kn = net.law.normal.stiffness(nc.h, nc.r_eff);
     nc.kt = net.law.tangential.stiffness(nc.kn);
     nc.fn = c.fn;
     nc.ft = net.frictional ? c.ft : Vec3::Zero();

@@ -48,6 +48,9 @@ struct NetworkContact {
     return status == ContactStatus::Open ? 0 : (status == ContactStatus::Frictionless ? 1 : 3);
   }
   Vec3 force() const { return fn * n + ft; }
+  // Branch vector, frame, deflection, R* and levers from the branch vector x_j - x_i and the
+  // radii (pair_geometry and contact_frame: the same geometry as the MD law).
+  void set_geometry(const Vec3& branch, double ri, double rj);
 };
 
 // Which macroscopic strains are unknowns.
