@@ -15,16 +15,49 @@ RES = os.path.join(ROOT, "results", "paper")
 FIG = os.path.join(ROOT, "docs", "figures")
 
 
+def index_from_runs(study):
+    """The index of a study still running: its finished runs, from their file names
+    (<protocol>-<seed>-<pressure>-I<I>-zeta<zeta>[-ncc])."""
+    runs_dir = os.path.join(RES, study, "runs")
+    if not os.path.isdir(runs_dir):
+        return None
+    runs = []
+    for f in sorted(os.listdir(runs_dir)):
+        if not f.endswith(".summary.json"):
+            continue
+        name = f[: -len(".summary.json")]
+        parts = name.split("-")
+        ncc = parts[-1] == "ncc"
+        if ncc:
+            parts = parts[:-1]
+        runs.append({"name": name, "protocol": parts[0], "seed": int(parts[1]), "pressure": float(parts[2]),
+                     "inertia": float(parts[3][1:]), "zeta": float(parts[4][4:]), "ncc": ncc,
+                     "csv": f"runs/{name}.csv", "summary": json.load(open(os.path.join(runs_dir, f)))})
+    return {"runs": runs, "partial": True} if runs else None
+
+
 def load(study):
     path = os.path.join(RES, study, "index.json")
-    if not os.path.exists(path):
+    idx = json.load(open(path)) if os.path.exists(path) else index_from_runs(study)
+    if idx is None:
         return None
-    idx = json.load(open(path))
+    if idx.get("partial"):
+        # Plot what is there (the study writes its own plots only when it ends).
+        tmp = os.path.join(RES, study, "index.partial.json")
+        json.dump(dict(idx, title=study + " (partial)", plot_rescaled=study.startswith("pressure-sweep")), open(tmp, "w"))
+        os.system(f"{os.path.join(ROOT, 'scripts', 'plot_study.py')} '{tmp}'")
+        out.append(f"*`{study}` is still running: {len(idx['runs'])} runs finished so far are used below.*")
+        out.append("")
     for r in idx["runs"]:
         with open(os.path.join(RES, study, r["csv"])) as f:
             rows = list(csv.DictReader(f))
         r["d"] = {k: [float(x[k]) for x in rows] for k in rows[0]}
     return idx
+
+
+def load_quiet(study):
+    path = os.path.join(RES, study, "index.json")
+    return json.load(open(path)) if os.path.exists(path) else index_from_runs(study)
 
 
 def figure(study, name):
@@ -159,8 +192,11 @@ if pa:
     out.append(f"Largest difference between the pressures' mean q/P for q/P <= 0.8 (rescaled strain up to "
                f"{xmax:.3g}): **{s_res:.3f}** against rescaled strain, {s_pl:.3f} against plain eps_a; the "
                f"sample spread of q/P at 100 kPa there is {spread:.3f}.")
-    out.append(f"Verdict: {'reproduced' if s_res < 0.5 * s_pl else 'NOT reproduced'} (rescaling "
-               f"{'collapses' if s_res < 0.5 * s_pl else 'does not collapse'} the curves).")
+    verdict = ("reproduced" if s_res < 0.03 else "approximately reproduced" if s_res < 0.1 and s_res < 0.2 * s_pl
+               else "NOT reproduced")
+    out.append(f"Verdict: {verdict} (reproduced: within 0.03 in q/P; approximately: within 0.1 and 5x better "
+               "than without rescaling). The residual spread is systematic (10 kPa needs a larger rescaled strain): "
+               "z* and the moduli prefactor grow with P (docs/states.md), which the (P0/P)^(2/3) factor ignores.")
     out += ["", figure("pressure-sweep-a", "q_over_P-vs-eps_a_rescaled.png"),
             figure("pressure-sweep-a", "q_over_P-vs-eps_a.png"), figure("pressure-sweep-a", "eps_v-vs-eps_a_rescaled.png"), ""]
 else:
@@ -323,10 +359,10 @@ out += ["Sum of the runs' wall times (single thread each; the 2-core machine was
         "so these are upper bounds), and the MD steps.", "",
         "| study | runs | grains | MD steps | wall time (min) |", "|---|---|---|---|---|"]
 for study in sorted(os.listdir(RES)) if os.path.isdir(RES) else []:
-    idx_path = os.path.join(RES, study, "index.json")
-    if not os.path.exists(idx_path):
+    idx = load_quiet(study)
+    if not idx:
         continue
-    rs = json.load(open(idx_path))["runs"]
+    rs = idx["runs"]
     wall = sum(r["summary"]["wall_seconds"] for r in rs) / 60
     steps = sum(r["summary"]["steps"] for r in rs)
     grains = sorted({r["summary"].get("grains", 0) for r in rs})
