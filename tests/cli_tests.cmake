@@ -29,3 +29,13 @@ qg_cli_error(prepare_bad_seeds "seeds" prepare --grains 100 --seeds 5-x --out ${
 add_test(NAME cli.prepare_resume_and_summary
          COMMAND ${PROJECT_SOURCE_DIR}/tests/prepare_summary.sh $<TARGET_FILE:quasigran> ${CMAKE_BINARY_DIR}/prep-summary)
 set_tests_properties(cli.prepare_resume_and_summary PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+# indeterminacy and capacity
+set(QG_A ${PROJECT_SOURCE_DIR}/data/states/A-1-100000.state)
+qg_cli_error(indet_missing_state "missing file|no such file" indeterminacy ${QG_BAD}/does_not_exist.state)
+qg_cli_error(indet_missing_statuses "cannot open statuses file" indeterminacy ${QG_A} --statuses ${QG_BAD}/nothing.txt)
+qg_cli_error(indet_statuses_length "3 statuses for a state with 1484 contacts" indeterminacy ${QG_A} --statuses ${QG_BAD}/statuses_short.txt)
+qg_cli_error(indet_statuses_word "statuses_bad_word.txt:3: unknown contact status 'slipping'" indeterminacy ${QG_A} --statuses ${QG_BAD}/statuses_bad_word.txt)
+qg_cli_error(indet_statuses_slip "statuses_bad_slip.txt:1: expected 'sliding' or 'sliding sx sy sz', got 3 fields" indeterminacy ${QG_A} --statuses ${QG_BAD}/statuses_bad_slip.txt)
+qg_cli_error(indet_statuses_count "--statuses: 1 files for 2 states" indeterminacy ${QG_A} ${QG_A} --statuses ${QG_BAD}/statuses_short.txt)
+qg_cli_error(indet_stress_rows "stress-rows" indeterminacy ${QG_A} --stress-rows some)
+qg_cli_error(indet_unknown_option "--frobnicate" indeterminacy ${QG_A} --frobnicate)

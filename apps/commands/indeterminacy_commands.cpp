@@ -1,0 +1,139 @@
+// indeterminacy and capacity: force indeterminacy of a state's contact network (SPEC §6) and the
+// largest deviator it carries with rigid grains.
+#include "commands/command.hpp"
+#include "quasigran/analysis/packing.hpp"
+#include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/indeterminacy.hpp"
+
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <memory>
+
+namespace qg::cli {
+
+using nlohmann::json;
+using namespace qg::statics;
+
+namespace {
+
+const std::map<std::string, StrainDofs> kStressRows{
+    {"none", StrainDofs::None}, {"diagonal", StrainDofs::Diagonal}, {"full", StrainDofs::Full}};
+
+struct IndeterminacyArgs {
+  std::vector<std::string> states, statuses;
+  std::string stress_rows = "diagonal";
+  std::string csv, mobilization_out;
+  double tol = -1;
+  int bins = 20;
+  bool as_json = false, all_sticking = false;
+};
+
+json analyse(const std::string& path, const std::string& statuses, const IndeterminacyArgs& a) {
+  const State s = read_state(path);
+  NetworkSettings ns;
+  ns.strains = kStressRows.at(a.stress_rows);
+  ns.all_sticking = a.all_sticking || !statuses.empty();
+  Network net = extract_network(s, ns);
+  std::vector<Vec3> slip;
+  if (!statuses.empty()) slip = apply_statuses(net, s.contacts.size(), read_statuses(statuses));
+  IndeterminacySettings is;
+  is.rank_tolerance = a.tol;
+  ForceIndeterminacy fi(is);
+  fi.compute(net, slip);
+  if (fi.info() != ForceIndeterminacy::Info::Success) throw Error(path + ": " + fi.message());
+  const Coordination z = coordination(s);
+  json j = to_json(fi.counts());
+  j["state"] = path;
+  j["statuses"] = statuses.empty() ? (a.all_sticking ? "all sticking" : "state") : statuses;
+  j["stress_rows"] = a.stress_rows;
+  j["grains"] = s.grains.size();
+  j["z_star"] = z.z_star;
+  j["mu"] = s.material.mu;
+  j["mobilization"] = to_json(mobilization(net, a.bins));
+  return j;
+}
+
+void print_text(const json& j) {
+  const auto& c = j["contacts"];
+  std::printf("%s (statuses: %s, stress rows: %s)\n", j["state"].get<std::string>().c_str(),
+              j["statuses"].get<std::string>().c_str(), j["stress_rows"].get<std::string>().c_str());
+  std::printf("  active grains N*   %d of %zu  (z* %.4f)\n", j["active_grains"].get<int>(),
+              j["grains"].get<std::size_t>(), j["z_star"].get<double>());
+  std::printf("  contacts           sticking %d  sliding %d  frictionless %d  open %d\n", c["sticking"].get<int>(),
+              c["sliding"].get<int>(), c["frictionless"].get<int>(), c["open"].get<int>());
+  std::printf("  unknowns %d  equations (dofs) %d  rank %d  (SuiteSparseQR tol %.3g, %.3f s)\n",
+              j["unknowns"].get<int>(), j["dofs"].get<int>(), j["rank"].get<int>(), j["rank_tolerance"].get<double>(),
+              j["seconds"].get<double>());
+  std::printf("  h %d  (h/N* %.4f, h/DOF %.4f)   k %d = %d trivial (3 translations, %d free spins) + %d\n",
+              j["h"].get<int>(), j["h_per_grain"].get<double>(), j["h_per_dof"].get<double>(), j["k"].get<int>(),
+              j["trivial_mechanisms"]["translations"].get<int>() + j["trivial_mechanisms"]["free_spins"].get<int>(),
+              j["trivial_mechanisms"]["free_spins"].get<int>(), j["nontrivial_mechanisms"].get<int>());
+  const auto& m = j["mobilization"];
+  if (m["contacts"].get<std::size_t>())
+    std::printf("  mobilization |FT|/(mu FN): mean %.4f  max %.4f  at limit %.2f%%  min cone distance %.3g <FN>\n",
+                m["mean"].get<double>(), m["max"].get<double>(), 100 * m["fraction_at_limit"].get<double>(),
+                m["cone_distance_over_mean_fn"]["min"].get<double>());
+}
+
+void write_csv(const std::string& path, const std::vector<json>& rows) {
+  write_file_atomic(path, [&](std::ostream& out) {
+    out << "state,statuses,active_grains,z_star,sticking,sliding,frictionless,open,unknowns,dofs,rank,h,k,"
+           "trivial,nontrivial,h_per_grain,h_per_dof,mobilization_mean,fraction_at_limit\n";
+    for (const auto& j : rows) {
+      const auto& c = j["contacts"];
+      const auto& t = j["trivial_mechanisms"];
+      out << j["state"].get<std::string>() << ',' << j["statuses"].get<std::string>() << ',' << j["active_grains"] << ','
+          << format_double(j["z_star"].get<double>()) << ',' << c["sticking"] << ',' << c["sliding"] << ','
+          << c["frictionless"] << ',' << c["open"] << ',' << j["unknowns"] << ',' << j["dofs"] << ',' << j["rank"] << ','
+          << j["h"] << ',' << j["k"] << ',' << t["translations"].get<int>() + t["free_spins"].get<int>() << ','
+          << j["nontrivial_mechanisms"] << ',' << format_double(j["h_per_grain"].get<double>()) << ','
+          << format_double(j["h_per_dof"].get<double>()) << ','
+          << format_double(j["mobilization"]["mean"].get<double>()) << ','
+          << format_double(j["mobilization"]["fraction_at_limit"].get<double>()) << '\n';
+    }
+  });
+}
+
+}  // namespace
+
+Command add_indeterminacy_command(CLI::App& app) {
+  auto a = std::make_shared<IndeterminacyArgs>();
+  auto* cmd = app.add_subcommand("indeterminacy",
+                                 "degree of force indeterminacy h, mechanisms k and friction mobilization of "
+                                 "a state's contact network (several states: one CSV row each, e.g. along a path)");
+  cmd->add_option("STATE", a->states, "state file(s)")->required();
+  cmd->add_option("--statuses", a->statuses,
+                  "contact statuses file, one line per State contact: sticking | sliding [sx sy sz] | "
+                  "frictionless | open (give one per STATE; default: the state's own statuses)");
+  cmd->add_flag("--all-sticking", a->all_sticking, "every frictional contact sticking (ignore sliding flags)");
+  cmd->add_option("--stress-rows", a->stress_rows, "macroscopic stress equations: none, diagonal, full")
+      ->check(CLI::IsMember({"none", "diagonal", "full"}));
+  cmd->add_option("--tol", a->tol, "SuiteSparseQR rank tolerance (default: SPQR's own)");
+  cmd->add_option("--bins", a->bins, "mobilization histogram bins")->check(CLI::Range(1, 10000));
+  cmd->add_option("--csv", a->csv, "write one row per state to this CSV");
+  cmd->add_option("--mobilization", a->mobilization_out,
+                  "write the mobilization histograms (JSON; plot with scripts/plot_mobilization.py)");
+  cmd->add_flag("--json", a->as_json, "print JSON");
+  return {cmd, [a] {
+            if (!a->statuses.empty() && a->statuses.size() != a->states.size())
+              throw Error("--statuses: " + std::to_string(a->statuses.size()) + " files for " +
+                          std::to_string(a->states.size()) + " states (give one per state)");
+            if (!a->statuses.empty() && a->all_sticking) throw Error("--statuses and --all-sticking exclude each other");
+            std::vector<json> rows;
+            for (std::size_t k = 0; k < a->states.size(); ++k) {
+              rows.push_back(analyse(a->states[k], a->statuses.empty() ? "" : a->statuses[k], *a));
+              if (!a->as_json) print_text(rows.back());
+            }
+            if (a->as_json) std::cout << (rows.size() == 1 ? rows[0] : json(rows)).dump(2) << '\n';
+            if (!a->csv.empty()) write_csv(a->csv, rows);
+            if (!a->mobilization_out.empty()) {
+              json m = json::array();
+              for (const auto& j : rows) m.push_back({{"state", j["state"]}, {"mu", j["mu"]}, {"histogram", j["mobilization"]}});
+              write_file_atomic(a->mobilization_out, [&](std::ostream& out) { out << m.dump(2) << '\n'; });
+            }
+            return 0;
+          }};
+}
+
+}  // namespace qg::cli
