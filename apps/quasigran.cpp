@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands{
       add_info_command(app),    add_gas_command(app),     add_compress_command(app),
       add_convert_command(app), add_prepare_command(app), add_run_command(app),
-      add_indeterminacy_command(app),
+      add_indeterminacy_command(app), add_capacity_command(app),
   };
   try {
     app.parse(argc, argv);

@@ -28,6 +28,7 @@ Command add_convert_command(CLI::App& app);
 Command add_prepare_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_indeterminacy_command(CLI::App& app);
+Command add_capacity_command(CLI::App& app);
 
 }  // namespace qg::cli
 

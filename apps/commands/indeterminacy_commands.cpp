@@ -3,6 +3,7 @@
 #include "commands/command.hpp"
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/capacity.hpp"
 #include "quasigran/statics/indeterminacy.hpp"
 
 #include <cstdio>
@@ -133,6 +134,63 @@ Command add_indeterminacy_command(CLI::App& app) {
               write_file_atomic(a->mobilization_out, [&](std::ostream& out) { out << m.dump(2) << '\n'; });
             }
             return 0;
+          }};
+}
+
+}  // namespace qg::cli
+
+namespace qg::cli {
+
+Command add_capacity_command(CLI::App& app) {
+  struct Args {
+    std::string state, out;
+    double pressure = 0;
+    int print_level = 0, max_iter = 3000;
+    bool as_json = false, contacts = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("capacity",
+                                 "largest q/P the state's fixed contact network carries with rigid grains "
+                                 "(Ipopt; primal and dual certificates checked)");
+  cmd->add_option("STATE", a->state, "state file")->required();
+  cmd->add_option("--pressure", a->pressure, "lateral stress P [Pa] (default: the state's mean stress)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--ipopt-print-level", a->print_level, "Ipopt print_level (0 silent .. 12)")->check(CLI::Range(0, 12));
+  cmd->add_option("--max-iter", a->max_iter, "Ipopt iteration limit")->check(CLI::Range(1, 1000000));
+  cmd->add_flag("--json", a->as_json, "print JSON");
+  cmd->add_flag("--critical-contacts", a->contacts, "list the critical contacts in the JSON");
+  cmd->add_option("--out", a->out, "also write the JSON (with the critical contacts) to this file");
+  return {cmd, [a] {
+            const State s = read_state(a->state);
+            CapacitySettings cs;
+            cs.pressure = a->pressure;
+            cs.print_level = a->print_level;
+            cs.max_iter = a->max_iter;
+            RigidCapacity cap(cs);
+            const CapacityResult& r = cap.solve(extract_network(s));
+            json j = to_json(r, a->contacts);
+            j["state"] = a->state;
+            j["mu"] = s.material.mu;
+            if (!a->out.empty()) {
+              json full = to_json(r, true);
+              full["state"] = a->state;
+              write_file_atomic(a->out, [&](std::ostream& o) { o << full.dump(2) << '\n'; });
+            }
+            if (a->as_json) {
+              std::cout << j.dump(2) << '\n';
+            } else {
+              std::printf("%s: %s (%s)\n", a->state.c_str(), to_string(r.status), r.message.c_str());
+              std::printf("  P %.6g Pa  q/P %.8f  (dual bound %.8f)  %d iterations, %.2f s\n", r.pressure, r.q_over_p,
+                          r.upper_bound, r.iterations, r.seconds);
+              std::printf("  checks: force %.2e P d^2  torque %.2e P d^3  lateral stress %.2e P  cone %.2e <FN>  "
+                          "dual repair %.2e\n",
+                          r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation, r.dual_repair);
+              std::printf("  critical contacts: %d at the Coulomb limit, %d opening\n", r.sliding_critical,
+                          r.opening_critical);
+            }
+            if (r.status == CapacityResult::Status::Success) return 0;
+            if (r.status == CapacityResult::Status::Unbounded) return 0;
+            throw Error("capacity: " + std::string(to_string(r.status)) + ": " + r.message);
           }};
 }
 

@@ -1,0 +1,400 @@
+#include "quasigran/statics/capacity.hpp"
+
+#include "quasigran/statics/indeterminacy.hpp"
+
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace qg::statics {
+
+const char* to_string(CapacityResult::Status s) {
+  switch (s) {
+    case CapacityResult::Status::Success: return "success";
+    case CapacityResult::Status::SolverFailed: return "solver failed";
+    case CapacityResult::Status::CertificateRejected: return "certificate rejected";
+    case CapacityResult::Status::Unbounded: return "unbounded";
+  }
+  return "?";
+}
+
+namespace {
+
+using RowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+constexpr double kInf = 2e19;   // Ipopt's default infinity is 1e19
+constexpr double kTMax = 1e3;   // q/P at this bound means "unbounded"
+
+// The scaled problem: x = forces / (P d^2) in each contact's frame, then t = q/P.
+// Constraints: rows of A (grain balance, then the 3 stress rows: (A x)_a = -sum f_a r_a / (P d^3)),
+// with v t added to stress row 1, equal to 0 (grains) and -v (stress), v = V / d^3; then one
+// cone constraint mu^2 fn^2 - ft1^2 - ft2^2 >= 0 per frictional contact.
+struct Problem {
+  RowMatrix A;
+  int nx = 0, grain_rows = 0;
+  double v = 0, mu = 0;
+  std::vector<int> cone;  // first unknown of each frictional contact
+  std::vector<bool> is_fn;
+  std::vector<double> x0;  // Ipopt's start: stored forces, fn floored, ft pulled inside the cone
+  std::vector<double> xs;  // the stored forces as they are (in equilibrium)
+  // Filled by finalize_solution.
+  std::vector<double> x, lambda;
+  Ipopt::SolverReturn status = Ipopt::INTERNAL_ERROR;
+};
+
+// The cone is written mu^2 fn^2 - |ft|^2 >= 0 with the bound fn >= 0. Tried and dropped:
+// mu fn - sqrt(|ft|^2 + eps^2) >= 0 (concave, strictly inside the cone): with eps = 1e-9 its
+// curvature 1/eps at ft = 0 (all contacts of the 10 kPa A state) stalled Ipopt at a primal
+// infeasibility of 0.1 for hundreds of iterations on A-1-100000.
+class CapacityNlp : public Ipopt::TNLP {
+ public:
+  explicit CapacityNlp(Problem& p) : p_(p) {}
+  using Index = Ipopt::Index;
+  using Number = Ipopt::Number;
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
+    n = p_.nx + 1;
+    m = static_cast<Index>(p_.A.rows() + static_cast<Eigen::Index>(p_.cone.size()));
+    nnz_jac = static_cast<Index>(p_.A.nonZeros() + 1 + 3 * static_cast<Eigen::Index>(p_.cone.size()));
+    nnz_h = static_cast<Index>(3 * p_.cone.size());
+    style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl, Number* gu) override {
+    for (Index i = 0; i + 1 < n; ++i) {
+      xl[i] = p_.is_fn[i] ? 0.0 : -kInf;
+      xu[i] = kInf;
+    }
+    xl[n - 1] = -kInf;
+    xu[n - 1] = kTMax;
+    const Index eq = static_cast<Index>(p_.A.rows());
+    for (Index r = 0; r < eq; ++r) gl[r] = gu[r] = r < p_.grain_rows ? 0.0 : -p_.v;
+    for (Index r = eq; r < m; ++r) {
+      gl[r] = 0;
+      gu[r] = kInf;
+    }
+    return true;
+  }
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index, bool init_lambda,
+                          Number*) override {
+    if (init_z || init_lambda || !init_x) return false;
+    for (Index i = 0; i + 1 < n; ++i) x[i] = p_.x0[i];
+    x[n - 1] = 0;
+    return true;
+  }
+  bool eval_f(Index n, const Number* x, bool, Number& f) override {
+    f = -x[n - 1];
+    return true;
+  }
+  bool eval_grad_f(Index n, const Number*, bool, Number* g) override {
+    std::fill(g, g + n, 0.0);
+    g[n - 1] = -1;
+    return true;
+  }
+  bool eval_g(Index n, const Number* x, bool, Index, Number* g) override {
+    const Eigen::Map<const Eigen::VectorXd> xv(x, p_.nx);
+    Eigen::Map<Eigen::VectorXd> eq(g, p_.A.rows());
+    eq = p_.A * xv;
+    eq[p_.grain_rows] += p_.v * x[n - 1];
+    Index r = static_cast<Index>(p_.A.rows());
+    for (int c : p_.cone) g[r++] = p_.mu * p_.mu * x[c] * x[c] - x[c + 1] * x[c + 1] - x[c + 2] * x[c + 2];
+    return true;
+  }
+  bool eval_jac_g(Index n, const Number* x, bool, Index, Index, Index* row, Index* col, Number* val) override {
+    Index k = 0;
+    if (!val) {
+      for (Eigen::Index r = 0; r < p_.A.outerSize(); ++r)
+        for (RowMatrix::InnerIterator it(p_.A, r); it; ++it, ++k) {
+          row[k] = static_cast<Index>(r);
+          col[k] = static_cast<Index>(it.col());
+        }
+      row[k] = p_.grain_rows;
+      col[k++] = n - 1;
+      Index r = static_cast<Index>(p_.A.rows());
+      for (int c : p_.cone) {
+        for (int j = 0; j < 3; ++j, ++k) {
+          row[k] = r;
+          col[k] = c + j;
+        }
+        ++r;
+      }
+      return true;
+    }
+    for (Eigen::Index r = 0; r < p_.A.outerSize(); ++r)
+      for (RowMatrix::InnerIterator it(p_.A, r); it; ++it) val[k++] = it.value();
+    val[k++] = p_.v;
+    for (int c : p_.cone) {
+      val[k++] = 2 * p_.mu * p_.mu * x[c];
+      val[k++] = -2 * x[c + 1];
+      val[k++] = -2 * x[c + 2];
+    }
+    return true;
+  }
+  // Hessian of the Lagrangian: only the cones are nonlinear, lambda diag(2 mu^2, -2, -2).
+  bool eval_h(Index, const Number*, bool, Number, Index, const Number* lambda, bool, Index, Index* row, Index* col,
+              Number* val) override {
+    Index k = 0;
+    const Index eq = static_cast<Index>(p_.A.rows());
+    for (std::size_t i = 0; i < p_.cone.size(); ++i) {
+      const int c = p_.cone[i];
+      for (int j = 0; j < 3; ++j, ++k) {
+        if (!val) {
+          row[k] = col[k] = c + j;
+        } else {
+          const double l = lambda[eq + static_cast<Index>(i)];
+          val[k] = j == 0 ? 2 * p_.mu * p_.mu * l : -2 * l;
+        }
+      }
+    }
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number*, const Number*, Index m,
+                         const Number*, const Number* lambda, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    p_.status = status;
+    p_.x.assign(x, x + n);
+    p_.lambda.assign(lambda, lambda + m);
+  }
+
+ private:
+  Problem& p_;
+};
+
+// The stored forces' stress: (1/V) sum f (x) r.
+Mat3 network_stress(const Network& net) {
+  Mat3 s = Mat3::Zero();
+  for (const auto& c : net.contacts)
+    if (c.status != ContactStatus::Open) s += c.force() * c.r.transpose();
+  return s / net.volume;
+}
+
+// The capacity network: every force-carrying contact with its full cone, stress rows on the diagonal.
+Network capacity_network(const Network& in) {
+  Network net = in;
+  net.dofs.strains = static_cast<int>(StrainDofs::Diagonal);
+  for (auto& c : net.contacts)
+    if (c.status != ContactStatus::Open) c.status = net.frictional ? ContactStatus::Sticking : ContactStatus::Frictionless;
+  net.assign_rows();
+  return net;
+}
+
+// Primal certificate, checked contact by contact (no matrix): net force and torque on every
+// grain, the stress, the cones.
+void check_primal(const Network& net, const UnknownLayout& u, const std::vector<double>& x, double F0, double P,
+                  double critical_tol, CapacityResult& r) {
+  const int na = net.dofs.active;
+  std::vector<Vec3> force(static_cast<std::size_t>(na), Vec3::Zero()), torque(force);
+  Mat3 sigma = Mat3::Zero();
+  double mean_fn = 0;
+  int n = 0;
+  const double mu = net.material.mu;
+  r.fn.assign(net.contacts.size(), 0.0);
+  r.ft1 = r.ft2 = r.fn;
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    const NetworkContact& c = net.contacts[k];
+    if (u.first[k] < 0) continue;
+    const double fn = F0 * x[u.first[k]];
+    const double f1 = net.frictional ? F0 * x[u.first[k] + 1] : 0.0, f2 = net.frictional ? F0 * x[u.first[k] + 2] : 0.0;
+    r.fn[k] = fn;
+    r.ft1[k] = f1;
+    r.ft2[k] = f2;
+    const Vec3 f = fn * c.n + f1 * c.t1 + f2 * c.t2;  // on j
+    force[c.aj] += f;
+    force[c.ai] -= f;
+    torque[c.ai] -= c.lever_i * c.n.cross(f);
+    torque[c.aj] -= c.lever_j * c.n.cross(f);
+    sigma += f * c.r.transpose();
+    mean_fn += fn;
+    ++n;
+  }
+  sigma /= net.volume;
+  mean_fn /= std::max(n, 1);
+  const double d = net.mean_diameter;
+  for (int a = 0; a < na; ++a) {
+    r.force_residual = std::max(r.force_residual, force[a].norm() / F0);
+    if (net.frictional) r.torque_residual = std::max(r.torque_residual, torque[a].norm() / (F0 * d));
+  }
+  r.q_over_p = sigma(0, 0) / P - 1;
+  r.stress_residual = std::max(std::abs(sigma(1, 1) - P), std::abs(sigma(2, 2) - P)) / P;
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    if (u.first[k] < 0) continue;
+    const double ft = std::hypot(r.ft1[k], r.ft2[k]);
+    r.sign_violation = std::max(r.sign_violation, -r.fn[k] / mean_fn);
+    if (net.frictional) r.cone_violation = std::max(r.cone_violation, (ft - mu * r.fn[k]) / mean_fn);
+    const bool opening = r.fn[k] <= critical_tol * mean_fn;
+    const bool limit = net.frictional && ft >= (1 - critical_tol) * mu * r.fn[k];
+    if (opening || limit) {
+      r.critical.push_back({net.contacts[k].state_index, opening});
+      ++(opening ? r.opening_critical : r.sliding_critical);
+    }
+  }
+  r.sign_violation = std::max(r.sign_violation, 0.0);
+  r.cone_violation = std::max(r.cone_violation, 0.0);
+}
+
+// Ipopt meets the inequalities only up to its tolerance (through slacks), so the returned
+// forces may leave a cone by ~1e-6 <fn>. Move them towards the start point x0 (the stored
+// forces xs, inside every cone at rest, in equilibrium up to the state's own residual) by the
+// smallest theta in [0, 1] that brings every contact inside: the cones are convex, so the
+// concave g = mu fn - |ft| along the segment stays above its chord. Equilibrium changes by
+// theta times the start point's residual (checked afterwards, like everything else).
+void pull_inside_cones(const Problem& p, std::vector<double>& x) {
+  auto g = [&](const std::vector<double>& v, int c) { return p.mu * v[c] - std::hypot(v[c + 1], v[c + 2]); };
+  double theta = 0;
+  for (int c : p.cone) {
+    const double g0 = g(x, c), g1 = g(p.xs, c);
+    if (g0 < 0 && g1 > 0) theta = std::max(theta, -g0 / (g1 - g0));
+  }
+  for (int i = 0; i < p.nx; ++i)
+    if (p.is_fn[i] && x[i] < 0 && p.xs[i] > 0) theta = std::max(theta, -x[i] / (p.xs[i] - x[i]));
+  if (theta == 0) return;
+  theta = std::min(1.0, theta * (1 + 1e-9) + 1e-15);
+  for (int i = 0; i < p.nx; ++i) x[i] = (1 - theta) * x[i] + theta * p.xs[i];
+}
+
+// Dual certificate: y (one per row of A) with y_1 = 1/v on stress row 1 and A^T y in the dual
+// cone at every contact bounds t <= y.b (weak duality). Ipopt's equality multipliers are that y
+// up to round-off; an isotropic extension rate beta on the stress rows repairs the round-off
+// (it adds beta |r| / d to every contact's normal component), then y is rescaled.
+double dual_bound(const Problem& p, const Network& net, const UnknownLayout& u, double& beta) {
+  Eigen::VectorXd y = Eigen::Map<const Eigen::VectorXd>(p.lambda.data(), p.A.rows());
+  const Eigen::VectorXd s = p.A.transpose() * y;
+  const double mu = net.material.mu;
+  beta = 0;
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    const int i = u.first[k];
+    if (i < 0) continue;
+    const double rn = net.contacts[k].dist / net.mean_diameter;
+    const double need = net.frictional ? mu * std::hypot(s[i + 1], s[i + 2]) - s[i] : -s[i];
+    beta = std::max(beta, need / rn);
+  }
+  beta *= 1 + 1e-12;
+  const int g = p.grain_rows;
+  for (int a = 0; a < 3; ++a) y[g + a] -= beta;
+  if (!(y[g] > 0)) return INFINITY;
+  return -(y[g] + y[g + 1] + y[g + 2]) / y[g];  // y.b / (v y_1), b = -v on the stress rows
+}
+
+}  // namespace
+
+const CapacityResult& RigidCapacity::solve(const Network& in) {
+  result_ = {};
+  CapacityResult& r = result_;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Network net = capacity_network(in);
+  const Mat3 sigma0 = network_stress(net);
+  r.pressure = settings_.pressure > 0 ? settings_.pressure : sigma0.trace() / 3;
+  if (!(r.pressure > 0)) throw Error("capacity: the network carries no pressure (give one)");
+  const double d = net.mean_diameter, F0 = r.pressure * d * d;
+
+  Problem p;
+  // The force rows of one grain follow from all the others (the contact forces cancel in pairs):
+  // drop them, so that the 3 global translations do not make the equality Jacobian singular.
+  const RowMatrix full(equilibrium_matrix(net));
+  p.A = full.bottomRows(full.rows() - 3);
+  p.nx = static_cast<int>(p.A.cols());
+  p.grain_rows = net.dofs.grain_dofs() - 3;
+  p.v = net.volume / (d * d * d);
+  p.mu = net.material.mu;
+  const UnknownLayout u = unknown_layout(net);
+  p.is_fn.assign(static_cast<std::size_t>(p.nx), false);
+  p.x0.assign(static_cast<std::size_t>(p.nx), 0.0);
+  p.xs = p.x0;
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    const int i = u.first[k];
+    if (i < 0) continue;
+    const NetworkContact& c = net.contacts[k];
+    p.is_fn[i] = true;
+    // Start from the stored forces, pulled strictly inside the cone (interior point).
+    p.xs[i] = c.fn / F0;
+    p.x0[i] = std::max(c.fn, 1e-3 * F0) / F0;
+    if (net.frictional) {
+      p.cone.push_back(i);
+      const double shrink = std::min(1.0, 0.9 * p.mu * p.x0[i] * F0 / std::max(c.ft.norm(), 1e-300));
+      p.x0[i + 1] = shrink * c.ft.dot(c.t1) / F0;
+      p.x0[i + 2] = shrink * c.ft.dot(c.t2) / F0;
+      p.xs[i + 1] = c.ft.dot(c.t1) / F0;
+      p.xs[i + 2] = c.ft.dot(c.t2) / F0;
+    }
+  }
+
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetIntegerValue("print_level", settings_.print_level);
+  app->Options()->SetNumericValue("tol", settings_.tol);
+  app->Options()->SetIntegerValue("max_iter", settings_.max_iter);
+  app->Options()->SetStringValue("mu_strategy", "adaptive");
+  app->Options()->SetStringValue("jac_c_constant", "yes");
+  app->Options()->SetNumericValue("acceptable_tol", 1e-6);
+  // Keep the iterates inside the cones: the certificate must satisfy them exactly.
+  app->Options()->SetNumericValue("bound_relax_factor", 0.0);
+  if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("capacity: Ipopt failed to initialize");
+  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new CapacityNlp(p);
+  const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(nlp);
+  r.iterations = IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : -1;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.upper_bound = INFINITY;
+  if (p.x.empty()) {
+    r.status = CapacityResult::Status::SolverFailed;
+    r.message = "Ipopt returned no point (status " + std::to_string(static_cast<int>(st)) + ")";
+    return r;
+  }
+  pull_inside_cones(p, p.x);
+  check_primal(net, u, p.x, F0, r.pressure, settings_.critical_tol, r);
+  if (p.x.back() >= kTMax * (1 - 1e-6)) {
+    r.status = CapacityResult::Status::Unbounded;
+    r.message = "q/P reached the bound " + std::to_string(kTMax) + ": the network carries any deviator";
+    return r;
+  }
+  if (st != Ipopt::Solve_Succeeded && st != Ipopt::Solved_To_Acceptable_Level) {
+    r.status = CapacityResult::Status::SolverFailed;
+    r.message = "Ipopt status " + std::to_string(static_cast<int>(st));
+    return r;
+  }
+  r.upper_bound = dual_bound(p, net, u, r.dual_repair);
+  const double tol = settings_.certificate_tol;
+  const double worst = std::max({r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation, r.sign_violation});
+  if (!(worst <= tol)) {
+    r.status = CapacityResult::Status::CertificateRejected;
+    r.message = "the force state violates equilibrium or the cones by " + std::to_string(worst);
+    return r;
+  }
+  if (!(r.upper_bound >= r.q_over_p - tol)) {
+    r.status = CapacityResult::Status::CertificateRejected;
+    r.message = "dual bound " + std::to_string(r.upper_bound) + " below the primal value";
+    return r;
+  }
+  r.status = CapacityResult::Status::Success;
+  r.message = st == Ipopt::Solve_Succeeded ? "optimal" : "acceptable";
+  return r;
+}
+
+nlohmann::json to_json(const CapacityResult& r, bool with_contacts) {
+  nlohmann::json j{{"status", to_string(r.status)},
+                   {"message", r.message},
+                   {"pressure", r.pressure},
+                   {"q_over_p", r.q_over_p},
+                   {"upper_bound", std::isfinite(r.upper_bound) ? nlohmann::json(r.upper_bound) : nlohmann::json(nullptr)},
+                   {"gap", std::isfinite(r.upper_bound) ? nlohmann::json(r.upper_bound - r.q_over_p) : nlohmann::json(nullptr)},
+                   {"checks",
+                    {{"force_over_Pd2", r.force_residual},
+                     {"torque_over_Pd3", r.torque_residual},
+                     {"lateral_stress_over_P", r.stress_residual},
+                     {"cone_violation_over_mean_fn", r.cone_violation},
+                     {"negative_fn_over_mean_fn", r.sign_violation},
+                     {"dual_repair", r.dual_repair}}},
+                   {"critical", {{"sliding", r.sliding_critical}, {"opening", r.opening_critical}}},
+                   {"iterations", r.iterations},
+                   {"seconds", r.seconds}};
+  if (with_contacts) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& c : r.critical) list.push_back({{"contact", c.state_index}, {"kind", c.opening ? "opening" : "sliding"}});
+    j["critical_contacts"] = list;
+  }
+  return j;
+}
+
+}  // namespace qg::statics

@@ -1,0 +1,69 @@
+// Rigid-limit capacity (SPEC §6) on a lattice whose limit load is known in closed form.
+//
+// FCC, cube axes along the cell, triaxial compression along x (sigma_22 = sigma_33 = P):
+// - lower bound: the 4 contact directions (1, +-1, 0), (1, 0, +-1) all at fn = F with
+//   ft = mu F in their tangent plane towards +x, the 2 directions (0, 1, +-1) unloaded. Every
+//   grain is balanced (a Bravais lattice: each direction pulls equally on both sides; the torques
+//   of the pairs (1, 1, 0), (1, -1, 0) cancel), and sigma_11 / sigma_22 = 2 (1 + mu) / (1 - mu);
+// - upper bound: the affine motion with strain rate diag(1, -a, -a), a = (1 + mu) / (1 - mu),
+//   and no rotation makes every contact open or slide with f . delta <= 0 for every f in its
+//   cone, so sigma_11 - 2 a P <= 0.
+// Hence q/P = 2a - 1 = (1 + 3 mu) / (1 - mu) exactly (1 without friction).
+#include "network_builders.hpp"
+#include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/capacity.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace qg;
+using namespace qg::statics;
+
+namespace {
+
+void expect_fcc_capacity(double mu) {
+  const Network net = test::make_network(test::fcc(2), mu, StrainDofs::None);
+  RigidCapacity cap;
+  const CapacityResult& r = cap.solve(net);
+  ASSERT_EQ(r.status, CapacityResult::Status::Success) << r.message;
+  const double exact = (1 + 3 * mu) / (1 - mu);
+  EXPECT_NEAR(r.q_over_p, exact, 1e-6 * exact) << "mu " << mu;
+  EXPECT_GE(r.upper_bound, exact - 1e-9);
+  EXPECT_NEAR(r.upper_bound, exact, 1e-6 * exact);
+  EXPECT_LT(r.force_residual, 1e-8);
+  EXPECT_EQ(r.cone_violation, 0.0);
+  EXPECT_EQ(r.sign_violation, 0.0);
+  // At the optimum the (0, 1, +-1) contacts open: 2 of the 6 per grain.
+  EXPECT_EQ(r.opening_critical, 2 * 32);
+  if (mu > 0) {
+    EXPECT_EQ(r.sliding_critical, 4 * 32);
+  }
+}
+
+}  // namespace
+
+TEST(Capacity, FccFrictionless) { expect_fcc_capacity(0.0); }
+TEST(Capacity, FccFrictional) { expect_fcc_capacity(0.3); }
+
+TEST(Capacity, SimpleCubicIsUnbounded) {
+  // Every x-row carries its own axial force: no deviator is too large. Ipopt either reaches the
+  // q/P = 1e3 cap (Unbounded) or its iteration limit; it must never certify a finite value.
+  const Network net = test::make_network(test::simple_cubic(3), 0.3, StrainDofs::None);
+  CapacitySettings cs;
+  cs.max_iter = 200;
+  RigidCapacity cap(cs);
+  const CapacityResult& r = cap.solve(net);
+  EXPECT_NE(r.status, CapacityResult::Status::Success) << r.q_over_p;
+}
+
+TEST(Capacity, PackingIsCertified) {
+  // A 250-grain packing (the 500-grain states take ~10 s each: see docs/indeterminacy.md).
+  const State s = read_state(std::string(QG_DATA_DIR) + "/packings/mu03-250.state");
+  RigidCapacity cap;
+  const CapacityResult& r = cap.solve(extract_network(s));
+  ASSERT_EQ(r.status, CapacityResult::Status::Success) << r.message;
+  EXPECT_GT(r.q_over_p, 0.2);
+  EXPECT_LT(r.force_residual, 1e-5);
+  EXPECT_LT(r.torque_residual, 1e-5);
+  EXPECT_EQ(r.cone_violation, 0.0);
+  EXPECT_LE(r.q_over_p, r.upper_bound + 1e-9);
+}
