@@ -181,6 +181,37 @@ Network capacity_network(const Network& in) {
   return net;
 }
 
+// Rows of A kept for Ipopt. Each trivial mechanism q (A^T q = 0) makes the rows it touches
+// linearly dependent; one row per mechanism, one where q is non-zero, goes:
+// - the 3 translations: the force rows of active grain 0 (they follow from all the others);
+// - the free spin of a frictional grain with 2 contacts, about e = p1 - p2 (its contact points):
+//   q has theta = e there, so the grain's torque row along the largest component of e goes.
+std::vector<int> independent_rows(const Network& net) {
+  const DofLayout& d = net.dofs;
+  std::vector<bool> drop(static_cast<std::size_t>(d.size()), false);
+  for (int k = 0; k < 3; ++k) drop[d.translation(0) + k] = true;
+  if (d.rotations) {
+    std::vector<std::vector<Vec3>> points(static_cast<std::size_t>(d.active));
+    for (const auto& c : net.contacts) {
+      if (c.status == ContactStatus::Open) continue;
+      points[c.ai].push_back(c.lever_i * c.n);
+      points[c.aj].push_back(-c.lever_j * c.n);
+    }
+    for (int a = 0; a < d.active; ++a) {
+      if (points[a].size() != 2) continue;
+      const Vec3 e = points[a][0] - points[a][1];
+      int k = 0;
+      for (int b = 1; b < 3; ++b)
+        if (std::abs(e[b]) > std::abs(e[k])) k = b;
+      drop[d.rotation(a) + k] = true;
+    }
+  }
+  std::vector<int> keep;
+  for (int r = 0; r < d.size(); ++r)
+    if (!drop[r]) keep.push_back(r);
+  return keep;
+}
+
 // Primal certificate, checked contact by contact (no matrix): net force and torque on every
 // grain, the stress, the cones.
 void check_primal(const Network& net, const UnknownLayout& u, const std::vector<double>& x, double F0, double P,
@@ -291,12 +322,17 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
   const double d = net.mean_diameter, F0 = r.pressure * d * d;
 
   Problem p;
-  // The force rows of one grain follow from all the others (the contact forces cancel in pairs):
-  // drop them, so that the 3 global translations do not make the equality Jacobian singular.
+  // Drop the equations that the trivial mechanisms make redundant, so that the equality
+  // Jacobian has full row rank (with them Ipopt wandered for hundreds of iterations).
   const RowMatrix full(equilibrium_matrix(net));
-  p.A = full.bottomRows(full.rows() - 3);
+  const std::vector<int> keep = independent_rows(net);
+  std::vector<Eigen::Triplet<double>> sel;
+  for (std::size_t i = 0; i < keep.size(); ++i) sel.emplace_back(static_cast<int>(i), keep[i], 1.0);
+  RowMatrix P(static_cast<Eigen::Index>(keep.size()), full.rows());
+  P.setFromTriplets(sel.begin(), sel.end());
+  p.A = P * full;
   p.nx = static_cast<int>(p.A.cols());
-  p.grain_rows = net.dofs.grain_dofs() - 3;
+  p.grain_rows = static_cast<int>(keep.size()) - 3;
   p.v = net.volume / (d * d * d);
   p.mu = net.material.mu;
   const UnknownLayout u = unknown_layout(net);
