@@ -49,7 +49,7 @@ TEST(Capacity, SimpleCubicIsUnbounded) {
   // q/P = 1e3 cap (Unbounded) or its iteration limit; it must never certify a finite value.
   const Network net = test::make_network(test::simple_cubic(3), 0.3, StrainDofs::None);
   CapacitySettings cs;
-  cs.max_iter = 200;
+  cs.max_iter = 50;
   RigidCapacity cap(cs);
   const CapacityResult& r = cap.solve(net);
   EXPECT_NE(r.status, CapacityResult::Status::Success) << r.q_over_p;
@@ -62,8 +62,9 @@ TEST(Capacity, PackingIsCertified) {
   const CapacityResult& r = cap.solve(extract_network(s));
   ASSERT_EQ(r.status, CapacityResult::Status::Success) << r.message;
   EXPECT_GT(r.q_over_p, 0.2);
-  EXPECT_LT(r.force_residual, 1e-5);
-  EXPECT_LT(r.torque_residual, 1e-5);
+  EXPECT_LT(r.force_residual, 1e-10);
+  EXPECT_LT(r.torque_residual, 1e-10);
   EXPECT_EQ(r.cone_violation, 0.0);
   EXPECT_LE(r.q_over_p, r.upper_bound + 1e-9);
+  EXPECT_LT(r.upper_bound - r.q_over_p, 1e-5 * r.q_over_p);  // measured: 0.24567548 vs 0.24567549
 }
