@@ -42,3 +42,13 @@ qg_cli_error(indet_unknown_option "--frobnicate" indeterminacy ${QG_A} --frobnic
 qg_cli_error(capacity_missing_state "missing file|no such file" capacity ${QG_BAD}/does_not_exist.state)
 qg_cli_error(capacity_negative_pressure "pressure" capacity ${QG_A} --pressure -5)
 qg_cli_error(capacity_unknown_option "--frobnicate" capacity ${QG_A} --frobnicate)
+# Static solver (moduli, static): inputs it must refuse.
+qg_cli_error(moduli_missing_file "missing file|no such file|cannot open" moduli ${QG_BAD}/does_not_exist.state)
+qg_cli_error(moduli_not_in_equilibrium "not in equilibrium: max net force" moduli ${QG_BAD}/not_in_equilibrium.state)
+qg_cli_error(moduli_bad_regularization "regularization" moduli ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --regularization -1)
+qg_cli_error(static_missing_file "missing file|no such file|cannot open" static ${QG_BAD}/does_not_exist.state --q-max 0.5)
+qg_cli_error(static_not_in_equilibrium "not in equilibrium: max net force" static ${QG_BAD}/not_in_equilibrium.state --q-max 0.5)
+qg_cli_error(static_unknown_path "path" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --path oedometric --q-max 0.5)
+qg_cli_error(static_unload_above_qmax "unload-at" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max 0.5 --unload-at 0.7)
+qg_cli_error(static_dq_and_increments "--dq or --increments" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max 0.5 --dq 0.1 --increments 5)
+qg_cli_error(static_negative_qmax "q-max" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max -1)

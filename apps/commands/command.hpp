@@ -29,6 +29,8 @@ Command add_prepare_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_indeterminacy_command(CLI::App& app);
 Command add_capacity_command(CLI::App& app);
+Command add_moduli_command(CLI::App& app);
+Command add_static_command(CLI::App& app);
 
 }  // namespace qg::cli
 
