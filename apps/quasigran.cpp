@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
       add_info_command(app),    add_gas_command(app),     add_compress_command(app),
       add_convert_command(app), add_prepare_command(app), add_run_command(app),
       add_triax_command(app),   add_moduli_command(app),  add_static_command(app),
+      add_indeterminacy_command(app), add_capacity_command(app),
   };
   try {
     app.parse(argc, argv);
