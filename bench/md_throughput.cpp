@@ -18,6 +18,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -67,6 +68,13 @@ void agitate(State& s) {
 }
 
 double g_final_pressure = 0;
+double g_cpu_seconds = 0;  // process CPU time of the timed steps (all threads)
+
+double cpu_now() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 std::uint64_t g_checksum = 0;
 
 std::uint64_t checksum(const Grains& g) {
@@ -93,8 +101,10 @@ double throughput(const State& start, int threads, long steps, double dt) {
   md::Engine e(s, set);
   e.run(100);  // warm-up
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_now();
   e.run(steps);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  g_cpu_seconds = cpu_now() - c0;
   g_final_pressure = e.stress().trace() / 3;
   g_checksum = checksum(s.grains);
   return static_cast<double>(steps) * static_cast<double>(s.grains.size()) / sec;
@@ -141,9 +151,11 @@ int main(int argc, char** argv) {
     }
     if (only_threads > 0) {
       const double rate = throughput(s, only_threads, steps, dt);
+      // per CPU second: on a busy machine a 1-thread run's CPU time is steadier than its wall time
       std::printf("{\"grains\": %zu, \"steps\": %ld, \"threads\": %d, \"particle_steps_per_s\": %.4g, "
-                  "\"pressure_after_run\": %.17g, \"checksum\": \"%016llx\"}\n",
-                  s.grains.size(), steps, only_threads, rate, g_final_pressure,
+                  "\"particle_steps_per_cpu_s\": %.4g, \"pressure_after_run\": %.17g, \"checksum\": \"%016llx\"}\n",
+                  s.grains.size(), steps, only_threads, rate,
+                  static_cast<double>(steps) * static_cast<double>(s.grains.size()) / g_cpu_seconds, g_final_pressure,
                   static_cast<unsigned long long>(g_checksum));
       return 0;
     }

@@ -73,8 +73,7 @@ Engine::Engine(State& state, Settings settings) : state_(state), settings_(setti
   pairs_.build_gather_index(n);
   set_pair_constants(pairs_);
   cell_at_build_ = state_.cell.L;
-  compute_pair_forces(0.0);  // the state's own forces: no increment of the tangential history
-  gather_and_kick(0.0);
+  compute_forces_and_kick(0.0, 0.0);  // the state's own forces: no increment of the tangential history
   derive_pressure_scale();
 }
 
@@ -155,19 +154,29 @@ void Engine::step() {
   const Vec3 stretch = Vec3::Ones() - dt * eps_dot_;
   state_.cell.L = state_.cell.L.cwiseProduct(stretch);
   double max_d2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : max_d2)
-  for (long k = 0; k < n; ++k) {
-    g.v[k] += hdt * inv_mass_[k] * force_[k];
-    g.w[k] += hdt * inv_inertia_[k] * torque_[k];
-    const Vec3 du = dt * g.v[k];
-    displacement_[k] += du;
-    max_d2 = std::max(max_d2, displacement_[k].squaredNorm());
-    g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
+  // One parallel region per step: half kick and drift, the list check (one thread), pair forces,
+  // gather and half kick, ordered by the implicit barriers of the worksharing loops.
+#pragma omp parallel
+  {
+#pragma omp for schedule(static) reduction(max : max_d2)
+    for (long k = 0; k < n; ++k) {
+      g.v[k] += hdt * inv_mass_[k] * force_[k];
+      g.w[k] += hdt * inv_inertia_[k] * torque_[k];
+      const Vec3 du = dt * g.v[k];
+      displacement_[k] += du;
+      max_d2 = std::max(max_d2, displacement_[k].squaredNorm());
+      g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
+    }
+#pragma omp single
+    {
+      max_displacement_ = std::sqrt(max_d2);
+      if (needs_rebuild()) rebuild();
+      begin_reductions();
+    }
+    pair_force_chunks(dt);
+    gather_chunks(hdt);
   }
-  max_displacement_ = std::sqrt(max_d2);
-  if (needs_rebuild()) rebuild();
-  compute_pair_forces(dt);
-  gather_and_kick(hdt);
+  finish_reductions(dt);
   state_.time += dt;
   ++steps_;
 }
@@ -183,23 +192,62 @@ void Engine::set_pair_constants(PairList& P) const {
   }
 }
 
-void Engine::compute_pair_forces(double dt) {
+void Engine::begin_reductions() {
+  const std::size_t pair_chunks = chunk_count(pairs_.size()), grain_chunks = chunk_count(state_.grains.size());
+  chunk_virial_.resize(pair_chunks);
+  chunk_max_.resize(pair_chunks);
+  chunk_created_.resize(pair_chunks);
+  chunk_kinetic_.resize(grain_chunks);
+}
+
+void Engine::finish_reductions(double dt) {
+  virial_.setZero();
+  double kn_max = 0;
+  for (std::size_t c = 0; c < chunk_virial_.size(); ++c) {
+    virial_ += chunk_virial_[c];
+    kn_max = std::max(kn_max, chunk_max_[c]);
+    if (dt > 0) contacts_created_ += chunk_created_[c];
+  }
+  if (kn_max > kn_reference_) update_time_step(kn_max);
+  kinetic_tensor_.setZero();
+  for (const auto& k : chunk_kinetic_) kinetic_tensor_ += k;
+}
+
+void Engine::compute_forces_and_kick(double dt, double hdt) {
+  begin_reductions();
+#pragma omp parallel
+  {
+    pair_force_chunks(dt);
+    gather_chunks(hdt);
+  }
+  finish_reductions(dt);
+}
+
+void Engine::pair_force_chunks(double dt) {
   using namespace simd;
   constexpr std::size_t W = kLanes;
   static_assert(kChunk % W == 0 && PairList::kPad % W == 0);
-  const auto& g = state_.grains;
   const Cell& cell = state_.cell;
   PairList& P = pairs_;
   const std::size_t m = P.size(), chunks = chunk_count(m);
-  chunk_sum_.assign(chunks, Mat3::Zero());
-  chunk_max_.assign(chunks, 0.0);
-  chunk_created_.assign(chunks, 0);
   const Vec3 inv_L = cell.L.cwiseInverse();
   const bool friction = frictional_;
   const HertzMindlin law = law_;
   const Vec3 eps = eps_dot_;
+  const Vec3* x = state_.grains.x.data();
+  const Vec3* v = state_.grains.v.data();
+  const Vec3* w = state_.grains.w.data();
+  const int* pi = P.i.data();
+  const int* pj = P.j.data();
+  const double *p_ri = P.ri.data(), *p_rj = P.rj.data(), *p_reff = P.r_eff.data(), *p_mred = P.m_red.data();
+  double *p_ft[3] = {P.ft[0].data(), P.ft[1].data(), P.ft[2].data()},
+         *p_n[3] = {P.n[0].data(), P.n[1].data(), P.n[2].data()},
+         *p_f[3] = {P.f[0].data(), P.f[1].data(), P.f[2].data()},
+         *p_t[3] = {P.t[0].data(), P.t[1].data(), P.t[2].data()};
+  double *p_kt = P.kt.data(), *p_touching = P.touching.data(), *p_sliding = P.sliding.data(), *p_h = P.h.data(),
+         *p_fn_el = P.fn_el.data(), *p_fn_visc = P.fn_viscous.data();
 
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)
   for (long c = 0; c < static_cast<long>(chunks); ++c) {
     Pd vir[3][3] = {};
     Pd kn_max = Pd{};
@@ -208,22 +256,22 @@ void Engine::compute_pair_forces(double dt) {
     for (std::size_t p = c * kChunk; p < end; p += W) {
       // Lane k is pair p + k; lanes past the end of the list are padding (zero radii).
       int ia[W], ib[W];
-      const int* pa = &P.i[p];
-      const int* pb = &P.j[p];
+      const int* pa = pi + p;
+      const int* pb = pj + p;
       if (p + W > m) {
         for (std::size_t k = 0; k < W; ++k) {
-          ia[k] = p + k < m ? P.i[p + k] : 0;
-          ib[k] = p + k < m ? P.j[p + k] : 0;
+          ia[k] = p + k < m ? pi[p + k] : 0;
+          ib[k] = p + k < m ? pj[p + k] : 0;
         }
         pa = ia;
         pb = ib;
       }
       BatchInput in;
-      in.ri = load(&P.ri[p]);
-      in.rj = load(&P.rj[p]);
+      in.ri = load(p_ri + p);
+      in.rj = load(p_rj + p);
       Pd xa[3], xb[3];
-      gather3(g.x.data(), pa, xa);
-      gather3(g.x.data(), pb, xb);
+      gather3(x, pa, xa);
+      gather3(x, pb, xb);
       Pd r[3];
       for (int a = 0; a < 3; ++a) {  // Cell::min_image with 1/L
         const Pd d = xb[a] - xa[a];
@@ -232,23 +280,23 @@ void Engine::compute_pair_forces(double dt) {
       }
       in.r = {r[0], r[1], r[2]};
       BatchHistory hist;
-      hist.touching = mask_of(load(&P.touching[p]));
+      hist.touching = mask_of(load(p_touching + p));
       const Pd reach = in.ri + in.rj;
       if (!any(hist.touching | (dot(in.r, in.r) < reach * reach))) continue;  // apart, and were
       Pd va[3], vb[3], wa[3], wb[3];
-      gather3(g.v.data(), pa, va);
-      gather3(g.v.data(), pb, vb);
-      gather3(g.w.data(), pa, wa);
-      gather3(g.w.data(), pb, wb);
+      gather3(v, pa, va);
+      gather3(v, pb, vb);
+      gather3(w, pa, wa);
+      gather3(w, pb, wb);
       in.dv = {vb[0] - va[0] - eps[0] * r[0], vb[1] - va[1] - eps[1] * r[1], vb[2] - va[2] - eps[2] * r[2]};
       in.wi = {wa[0], wa[1], wa[2]};
       in.wj = {wb[0], wb[1], wb[2]};
-      in.r_eff = load(&P.r_eff[p]);
-      in.m_red = load(&P.m_red[p]);
-      hist.ft = {load(&P.ft[0][p]), load(&P.ft[1][p]), load(&P.ft[2][p])};
-      hist.n = {load(&P.n[0][p]), load(&P.n[1][p]), load(&P.n[2][p])};
-      hist.kt = load(&P.kt[p]);
-      hist.sliding = mask_of(load(&P.sliding[p]));
+      in.r_eff = load(p_reff + p);
+      in.m_red = load(p_mred + p);
+      hist.ft = {load(p_ft[0] + p), load(p_ft[1] + p), load(p_ft[2] + p)};
+      hist.n = {load(p_n[0] + p), load(p_n[1] + p), load(p_n[2] + p)};
+      hist.kt = load(p_kt + p);
+      hist.sliding = mask_of(load(p_sliding + p));
       const Pm was = hist.touching;
       const BatchResponse out = update_contact_batch(law, friction, in, dt, hist);
       // Lanes of pairs that are apart and were get the same values back (history zero except in
@@ -257,18 +305,18 @@ void Engine::compute_pair_forces(double dt) {
       const Pd fx[3] = {out.f.x, out.f.y, out.f.z}, tx[3] = {out.t.x, out.t.y, out.t.z},
                ftx[3] = {hist.ft.x, hist.ft.y, hist.ft.z}, nx[3] = {hist.n.x, hist.n.y, hist.n.z};
       for (int a = 0; a < 3; ++a) {
-        store(&P.ft[a][p], select(keep, load(&P.ft[a][p]), ftx[a]));
-        store(&P.n[a][p], select(keep, load(&P.n[a][p]), nx[a]));
-        store(&P.f[a][p], fx[a]);
-        store(&P.t[a][p], tx[a]);
+        store(p_ft[a] + p, select(keep, load(p_ft[a] + p), ftx[a]));
+        store(p_n[a] + p, select(keep, load(p_n[a] + p), nx[a]));
+        store(p_f[a] + p, fx[a]);
+        store(p_t[a] + p, tx[a]);
         for (int b = 0; b < 3; ++b) vir[a][b] += fx[a] * r[b];
       }
-      store(&P.kt[p], select(keep, load(&P.kt[p]), hist.kt));
-      store(&P.sliding[p], select(keep, load(&P.sliding[p]), flag_of(hist.sliding)));
-      store(&P.touching[p], flag_of(hist.touching));
-      store(&P.h[p], out.h);
-      store(&P.fn_el[p], out.fn_el);
-      store(&P.fn_viscous[p], out.fn_viscous);
+      store(p_kt + p, select(keep, load(p_kt + p), hist.kt));
+      store(p_sliding + p, select(keep, load(p_sliding + p), flag_of(hist.sliding)));
+      store(p_touching + p, flag_of(hist.touching));
+      store(p_h + p, out.h);
+      store(p_fn_el + p, out.fn_el);
+      store(p_fn_visc + p, out.fn_viscous);
       kn_max = simd::max(kn_max, out.kn);
       created += count(~was & hist.touching);
     }
@@ -282,26 +330,17 @@ void Engine::compute_pair_forces(double dt) {
       }
     double kmax = 0;
     for (std::size_t k = 0; k < W; ++k) kmax = std::max(kmax, kn_max[k]);
-    chunk_sum_[c] = virial;
+    chunk_virial_[c] = virial;
     chunk_max_[c] = kmax;
     chunk_created_[c] = created;
   }
-  virial_.setZero();
-  double kn_max = 0;
-  for (std::size_t c = 0; c < chunks; ++c) {
-    virial_ += chunk_sum_[c];
-    kn_max = std::max(kn_max, chunk_max_[c]);
-    if (dt > 0) contacts_created_ += chunk_created_[c];
-  }
-  if (kn_max > kn_reference_) update_time_step(kn_max);
 }
 
-void Engine::gather_and_kick(double hdt) {
+void Engine::gather_chunks(double hdt) {
   auto& g = state_.grains;
   const PairList& P = pairs_;
   const std::size_t n = g.size(), chunks = chunk_count(n);
-  chunk_sum_.assign(chunks, Mat3::Zero());
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)
   for (long c = 0; c < static_cast<long>(chunks); ++c) {
     Mat3 kinetic = Mat3::Zero();
     for (std::size_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
@@ -320,10 +359,8 @@ void Engine::gather_and_kick(double hdt) {
       g.w[k] += hdt * inv_inertia_[k] * T;
       kinetic.noalias() += mass_[k] * g.v[k] * g.v[k].transpose();
     }
-    chunk_sum_[c] = kinetic;
+    chunk_kinetic_[c] = kinetic;
   }
-  kinetic_tensor_.setZero();
-  for (const auto& k : chunk_sum_) kinetic_tensor_ += k;
 }
 
 double Engine::kinetic_energy() const {

@@ -94,11 +94,17 @@ class Engine {
   void write_back();
 
  private:
-  // Pair forces after the grains moved by v dt (dt = 0: forces of the current history).
-  void compute_pair_forces(double dt);
-  // Sums each grain's pair forces, gives it the closing half kick (hdt; 0 for none), and sums
-  // the kinetic stress tensor, in one pass over the grains.
-  void gather_and_kick(double hdt);
+  // Pair forces after the grains moved by v dt (dt = 0: forces of the current history), then
+  // the gather and closing half kick (hdt; 0 for none), in a parallel region of its own.
+  void compute_forces_and_kick(double dt, double hdt);
+  // Worksharing loops, called by every thread of a parallel region (step() runs one region).
+  // Pair forces over fixed blocks of pairs, with per-block sums of the virial:
+  void pair_force_chunks(double dt);
+  // Each grain's pair forces summed, the closing half kick, per-block kinetic stress:
+  void gather_chunks(double hdt);
+  // Size the per-block sums (one thread, before the loops) and add them in block order (after).
+  void begin_reductions();
+  void finish_reductions(double dt);
   void update_strain_rate();
   void rebuild();
   // Radii, reduced radius and reduced mass of each pair (after every list build).
@@ -123,7 +129,7 @@ class Engine {
 
   Vec3 eps_dot_ = Vec3::Zero();
   Mat3 virial_ = Mat3::Zero(), kinetic_tensor_ = Mat3::Zero();
-  std::vector<Mat3> chunk_sum_;
+  std::vector<Mat3> chunk_virial_, chunk_kinetic_;
   std::vector<double> chunk_max_;
   std::vector<long> chunk_created_;
   long contacts_created_ = 0;
