@@ -128,10 +128,10 @@ void Engine::update_strain_rate() {
   }
 }
 
-bool Engine::needs_rebuild() const {
+bool Engine::needs_rebuild(double max_displacement) const {
   if (settings_.ncc) return false;
   const double s_min = (state_.cell.L.cwiseQuotient(cell_at_build_)).minCoeff();
-  return s_min * (cutoff_ - 2 * max_displacement_) <= 2 * max_radius_;
+  return s_min * (cutoff_ - 2 * max_displacement) <= 2 * max_radius_;
 }
 
 void Engine::rebuild() {
@@ -154,8 +154,9 @@ void Engine::step() {
   const Vec3 stretch = Vec3::Ones() - dt * eps_dot_;
   state_.cell.L = state_.cell.L.cwiseProduct(stretch);
   double max_d2 = 0;
-  // One parallel region per step: half kick and drift, the list check (one thread), pair forces,
-  // gather and half kick, ordered by the implicit barriers of the worksharing loops.
+  bool rebuilt = false;
+  // One parallel region per step: half kick and drift, the list check, pair forces, gather and
+  // half kick, ordered by the implicit barriers of the drift and pair loops (two per step).
 #pragma omp parallel
   {
 #pragma omp for schedule(static) reduction(max : max_d2)
@@ -167,15 +168,22 @@ void Engine::step() {
       max_d2 = std::max(max_d2, displacement_[k].squaredNorm());
       g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
     }
+    // Every thread takes the same decision from the reduced maximum: no barrier unless the
+    // list is rebuilt (rarely), by one thread.
+    if (needs_rebuild(std::sqrt(max_d2))) {
+#pragma omp barrier
+      // (all threads have decided before the list and the reference cell change)
 #pragma omp single
-    {
-      max_displacement_ = std::sqrt(max_d2);
-      if (needs_rebuild()) rebuild();
-      begin_reductions();
+      {
+        rebuild();
+        rebuilt = true;
+        begin_reductions();
+      }
     }
     pair_force_chunks(dt);
-    gather_chunks(hdt);
+    gather_chunks(hdt);  // no barrier at its end: the region's end is one
   }
+  if (!rebuilt) max_displacement_ = std::sqrt(max_d2);
   finish_reductions(dt);
   state_.time += dt;
   ++steps_;
@@ -340,7 +348,7 @@ void Engine::gather_chunks(double hdt) {
   auto& g = state_.grains;
   const PairList& P = pairs_;
   const std::size_t n = g.size(), chunks = chunk_count(n);
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
   for (long c = 0; c < static_cast<long>(chunks); ++c) {
     Mat3 kinetic = Mat3::Zero();
     for (std::size_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {

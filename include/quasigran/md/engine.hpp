@@ -100,7 +100,8 @@ class Engine {
   // Worksharing loops, called by every thread of a parallel region (step() runs one region).
   // Pair forces over fixed blocks of pairs, with per-block sums of the virial:
   void pair_force_chunks(double dt);
-  // Each grain's pair forces summed, the closing half kick, per-block kinetic stress:
+  // Each grain's pair forces summed, the closing half kick, per-block kinetic stress (no barrier
+  // at its end: callers end their region there):
   void gather_chunks(double hdt);
   // Size the per-block sums (one thread, before the loops) and add them in block order (after).
   void begin_reductions();
@@ -109,7 +110,7 @@ class Engine {
   void rebuild();
   // Radii, reduced radius and reduced mass of each pair (after every list build).
   void set_pair_constants(PairList& pairs) const;
-  bool needs_rebuild() const;
+  bool needs_rebuild(double max_displacement) const;
   void update_time_step(double kn_max);
   void derive_pressure_scale();
 
