@@ -1,6 +1,8 @@
-// The MD force loop's SIMD kernel (qg::md::simd::update_contact_batch) against the contact law it
-// transcribes, qg::update_contact, lane by lane: open, closing, touching, sliding and unloading
-// pairs, with and without friction and damping.
+// The contact law's two instantiations against each other, lane by lane: qg::update_contact on
+// SIMD lanes (lanes::Pd, the MD force loop's kernel) and the scalar qg::update_contact (Vec3
+// arguments, the static solver's and the tests'), for open, closing, touching, sliding and
+// unloading pairs, with and without friction and damping. They share one text; this checks that
+// the per-lane selections give the scalar results (to round-off) at every lane width.
 #include "quasigran/md/contact_batch.hpp"
 
 #include <gtest/gtest.h>
@@ -42,7 +44,7 @@ void check(const HertzMindlin& law, bool friction, const std::vector<Case>& case
     }
     hist.touching = mask_of(touching);
     hist.sliding = mask_of(sliding);
-    const BatchResponse out = update_contact_batch(law, friction, in, dt, hist);
+    const BatchResponse out = qg::update_contact(law, friction, in, dt, hist);
     for (int k = 0; k < kLanes; ++k) {
       const Case& c = cases[b + k];
       ContactHistory h = c.hist;

@@ -195,7 +195,7 @@ void Engine::set_pair_constants(PairList& P) const {
     const int a = P.i[p], b = P.j[p];
     P.ri[p] = r[a];
     P.rj[p] = r[b];
-    P.r_eff[p] = r[a] * r[b] / (r[a] + r[b]);  // as pair_geometry
+    P.r_eff[p] = reduced_radius(r[a], r[b]);
     P.m_red[p] = 1.0 / (inv_mass_[a] + inv_mass_[b]);
   }
 }
@@ -306,7 +306,7 @@ void Engine::pair_force_chunks(double dt) {
       hist.kt = load(p_kt + p);
       hist.sliding = mask_of(load(p_sliding + p));
       const Pm was = hist.touching;
-      const BatchResponse out = update_contact_batch(law, friction, in, dt, hist);
+      const BatchResponse out = qg::update_contact(law, friction, in, dt, hist);  // the law on Pd lanes
       // Lanes of pairs that are apart and were get the same values back (history zero except in
       // a state's own contacts that start open, which keep what they had, as before).
       const Pm keep = ~(was | hist.touching);
