@@ -27,8 +27,8 @@ void expect_close(const Vec3& a, const Vec3& b, double scale, const char* what, 
 void check(const HertzMindlin& law, bool friction, const std::vector<Case>& cases, double dt) {
   ASSERT_EQ(cases.size() % kLanes, 0u);
   for (std::size_t b = 0; b < cases.size(); b += kLanes) {
-    BatchInput in;
-    BatchHistory hist;
+    BatchInput in{};
+    BatchHistory hist{};
     Pd touching{}, sliding{};
     for (int k = 0; k < kLanes; ++k) {
       const Case& c = cases[b + k];

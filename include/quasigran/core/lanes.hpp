@@ -59,7 +59,7 @@ template <class T>
 #elif defined(__SSE2__)
   return reinterpret_cast<Pd>(_mm_sqrt_pd(reinterpret_cast<__m128d>(x)));
 #else
-  Pd out;
+  Pd out{};
   for (int k = 0; k < kLanes; ++k) out[k] = std::sqrt(x[k]);
   return out;
 #endif

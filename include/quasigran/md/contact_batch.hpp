@@ -46,7 +46,7 @@ inline Pd trunc(const Pd& x) {
 #elif defined(__AVX2__)
   return reinterpret_cast<Pd>(_mm256_round_pd(reinterpret_cast<__m256d>(x), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
 #else
-  Pd out;
+  Pd out{};
   for (int k = 0; k < kLanes; ++k) out[k] = static_cast<double>(static_cast<long long>(x[k]));
   return out;
 #endif
@@ -63,10 +63,16 @@ inline void gather3(const Vec3* base, const int* idx, Pd out[3]) {
 #elif defined(__AVX2__)
   __m128i i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(idx));
   i = _mm_add_epi32(_mm_add_epi32(i, i), i);
-  for (int c = 0; c < 3; ++c) out[c] = reinterpret_cast<Pd>(_mm256_i32gather_pd(b + c, i, 8));
+  // (The masked form, with a full mask: GCC 12's plain form trips -Wmaybe-uninitialized.)
+  const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+  for (int c = 0; c < 3; ++c)
+    out[c] = reinterpret_cast<Pd>(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), b + c, i, all, 8));
 #else
-  for (int k = 0; k < kLanes; ++k)
-    for (int c = 0; c < 3; ++c) out[c][k] = b[3 * idx[k] + c];
+  for (int c = 0; c < 3; ++c) {  // (through an array: lane writes trip GCC 12's -Wmaybe-uninitialized)
+    double lane[kLanes];
+    for (int k = 0; k < kLanes; ++k) lane[k] = b[3 * idx[k] + c];
+    out[c] = load(lane);
+  }
 #endif
 }
 inline Pd gather(const double* base, const int* idx) {
@@ -74,11 +80,13 @@ inline Pd gather(const double* base, const int* idx) {
   return reinterpret_cast<Pd>(_mm512_mask_i32gather_pd(
       _mm512_setzero_pd(), 0xff, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx)), base, 8));
 #elif defined(__AVX2__)
-  return reinterpret_cast<Pd>(_mm256_i32gather_pd(base, _mm_loadu_si128(reinterpret_cast<const __m128i*>(idx)), 8));
+  return reinterpret_cast<Pd>(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), base,
+                                                        _mm_loadu_si128(reinterpret_cast<const __m128i*>(idx)),
+                                                        _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), 8));
 #else
-  Pd out;
-  for (int k = 0; k < kLanes; ++k) out[k] = base[idx[k]];
-  return out;
+  double lane[kLanes];
+  for (int k = 0; k < kLanes; ++k) lane[k] = base[idx[k]];
+  return load(lane);
 #endif
 }
 
