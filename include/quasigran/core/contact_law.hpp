@@ -312,7 +312,7 @@ template <class T>
   hist.sliding = st.sliding;
   ContactResponse out;
   out.f = to_vec3(o.f);
-  if (friction) {
+  if (friction && st.touching) {  // (an open pair's torques stay +0, as f's)
     const Vec3 t = to_vec3(o.t);
     out.torque_i = -(ri - 0.5 * o.h) * t;  // the lever arms of pair_geometry
     out.torque_j = -(rj - 0.5 * o.h) * t;
