@@ -254,39 +254,40 @@ def unloading(r):
     return slope, lin, d["eps_a"][-1], e0
 
 
-section("4. Load reversal on C: initial unloading slope and the regime I interval that follows")
-rc = load("reversal-c")
-if rc:
-    for r in rc["runs"]:
+def reversal_section(title, study, describe):
+    """One paragraph per run of a reversal study: describe(run, unloading(run)) gives its lines."""
+    section(title)
+    idx = load(study)
+    if not idx:
+        missing(study)
+        return
+    for r in idx["runs"]:
         u = unloading(r)
-        if not u:
-            continue
-        slope, lin, e_end, e_rev = u
-        e_init = r["summary"]["initial_tangent_modulus"]
-        out.append(f"Seed {r['seed']}: reversal at eps_a = {e_rev:.4g}; initial unloading slope {slope / 1e6:.4g} MPa "
-                   f"(initial loading tangent {e_init / 1e6:.4g} MPa); the unloading stays linear within 5% over "
-                   f"a drop of q = **{lin:.3g} P**.")
-        out.append(f"Verdict: {'reproduced' if lin >= 0.2 else 'NOT reproduced'} (paper: a regime I interval of ~0.2 P or more). "
-                   "The comparison of the unloading slope with E_m of the loaded state needs the static solver's "
-                   "`moduli` on the state at the reversal point (issue 5).")
-    out += ["", figure("reversal-c", "q_over_P-vs-eps_a.png"), ""]
-else:
-    missing("reversal-c")
+        if u:
+            out.extend(describe(r, *u))
+    out.extend(["", figure(study, "q_over_P-vs-eps_a.png"), ""])
 
-section("5. A samples: even the small-strain response is irreversible")
-ra = load("reversal-a")
-if ra:
-    for r in ra["runs"]:
-        u = unloading(r)
-        if not u:
-            continue
-        slope, lin, e_end, e_rev = u
-        out.append(f"Seed {r['seed']}: loaded to eps_a = {e_rev:.3g} (q/P = {r['d']['q_over_P'][r['d']['branch'].index(1)]:.3f}), "
-                   f"unloaded to q = 0: the strain left is {e_end:.3g}, **{e_end / e_rev:.1%}** of the maximum.")
-        out.append(f"Verdict: {'reproduced' if e_end / e_rev > 0.05 else 'NOT reproduced'} (a reversible response would leave none).")
-    out += ["", figure("reversal-a", "q_over_P-vs-eps_a.png"), ""]
-else:
-    missing("reversal-a")
+
+def describe_c(r, slope, lin, e_end, e_rev):
+    e_init = r["summary"]["initial_tangent_modulus"]
+    return [f"Seed {r['seed']}: reversal at eps_a = {e_rev:.4g}; initial unloading slope {slope / 1e6:.4g} MPa "
+            f"(initial loading tangent {e_init / 1e6:.4g} MPa); the unloading stays linear within 5% over "
+            f"a drop of q = **{lin:.3g} P**.",
+            f"Verdict: {'reproduced' if lin >= 0.2 else 'NOT reproduced'} (paper: a regime I interval of ~0.2 P or more). "
+            "The comparison of the unloading slope with E_m of the loaded state needs the static solver's "
+            "`moduli` on the state at the reversal point (issue 5)."]
+
+
+def describe_a(r, slope, lin, e_end, e_rev):
+    q_rev = r["d"]["q_over_P"][r["d"]["branch"].index(1)]
+    return [f"Seed {r['seed']}: loaded to eps_a = {e_rev:.3g} (q/P = {q_rev:.3f}), "
+            f"unloaded to q = 0: the strain left is {e_end:.3g}, **{e_end / e_rev:.1%}** of the maximum.",
+            f"Verdict: {'reproduced' if e_end / e_rev > 0.05 else 'NOT reproduced'} (a reversible response would leave none)."]
+
+
+reversal_section("4. Load reversal on C: initial unloading slope and the regime I interval that follows",
+                 "reversal-c", describe_c)
+reversal_section("5. A samples: even the small-strain response is irreversible", "reversal-a", describe_a)
 
 section("6. NCC against the full run on A (regime I)")
 na = load("ncc-a")

@@ -13,12 +13,6 @@ namespace qg::md {
 
 namespace {
 
-double mean_mass(const State& s) {
-  double m = 0;
-  for (const double r : s.grains.r) m += sphere_mass(r, s.material.density);
-  return m / static_cast<double>(s.grains.size());
-}
-
 // Affine (Voigt) modulus d sigma_aa / d eps_aa from the normal contact stiffnesses:
 // (1/V) sum_c KN (n_a r_a)^2. An upper bound of the packing's lateral stiffness.
 double voigt_axis_modulus(const State& s, int a) {
@@ -69,9 +63,6 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
   }
   const double P = o.pressure > 0 ? o.pressure : contact_stress(state).trace() / 3;
   if (!(P > 0)) throw Error("triax: the state carries no pressure (give --pressure)");
-  const double a = mean_diameter(state);
-  const double T = std::sqrt(mean_mass(state) / (a * P));
-  const double rate = o.inertia / T;
 
   // Lateral PI controller (see the header).
   const double M = 0.5 * (voigt_axis_modulus(state, 1) + voigt_axis_modulus(state, 2));
@@ -79,11 +70,13 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
   const double wave_speed = std::sqrt(M / (solid_fraction(state) * state.material.density));
   const double tau = std::max(state.cell.L[1], state.cell.L[2]) / wave_speed;
   const double w = o.control_bandwidth / tau;
-  if (o.progress_seconds > 0)
-    std::fprintf(stderr, "triax: P %.4g Pa, T %.3g s, rate %.3g /s, lateral Voigt modulus %.4g Pa (%.0f P), wave crossing %.3g s\n", P, T, rate, M, M / P, tau);
 
   settings.pressure_scale = P;
   Engine engine(state, settings);
+  const double T = engine.inertial_time(P);
+  const double rate = o.inertia / T;
+  if (o.progress_seconds > 0)
+    std::fprintf(stderr, "triax: P %.4g Pa, T %.3g s, rate %.3g /s, lateral Voigt modulus %.4g Pa (%.0f P), wave crossing %.3g s\n", P, T, rate, M, M / P, tau);
   for (int ax = 0; ax < 3; ++ax) engine.set_axis(ax, {AxisMode::StrainRate, ax == 0 ? rate : 0.0});
 
   TriaxialResult out;

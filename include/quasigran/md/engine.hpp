@@ -11,6 +11,7 @@
 #include "quasigran/core/state.hpp"
 #include "quasigran/md/pair_list.hpp"
 
+#include <cmath>
 #include <vector>
 
 namespace qg::md {
@@ -73,6 +74,9 @@ class Engine {
   const Vec3& strain_rate() const { return eps_dot_; }
   double pressure_scale() const { return pressure_scale_; }
   double mean_diameter() const { return mean_diameter_; }
+  double mean_mass() const { return mean_mass_; }
+  // T = sqrt(m / (a P)): the inertial time of the inertia number I = eps_dot T.
+  double inertial_time(double pressure) const { return std::sqrt(mean_mass_ / (mean_diameter_ * pressure)); }
 
   // Stress of SPEC §3 (compression positive): contacts plus velocity fluctuations.
   Mat3 stress() const { return (virial_ + kinetic_tensor_) / state_.cell.volume(); }
