@@ -7,12 +7,14 @@
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/condensation.hpp"
 #include "quasigran/statics/stiffness.hpp"
+#include "quasigran/statics/tangent.hpp"
 
-#include <Eigen/CholmodSupport>
 #include <Eigen/UmfPackSupport>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ostream>
 
 namespace qg::statics {
@@ -46,6 +48,7 @@ struct Trial {
   std::vector<ContactResponse> out;
   std::vector<Vec3> r;                 // new branch vectors
   std::vector<double> slip_ratio;      // mu FN / |trial FT| of sliding contacts (1 otherwise)
+  std::vector<Vec3> dft_dh;            // d ft / d h at fixed tangential motion (KT(h) times the step's du_t)
   double scaled = 0;                   // max scaled residual
   double volume = 0;
 };
@@ -98,6 +101,7 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
   t.out.resize(net.contacts.size());
   t.r.resize(net.contacts.size());
   t.slip_ratio.assign(net.contacts.size(), 1.0);
+  t.dft_dh.assign(net.contacts.size(), Vec3::Zero());
   Eigen::VectorXd g = Eigen::VectorXd::Zero(d.size());
   Vec3 virial = Vec3::Zero();
   for (std::size_t k = 0; k < net.contacts.size(); ++k) {
@@ -107,13 +111,23 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
     const ContactResponse& o = t.out[k] =
         update_contact(law, net.frictional, t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j],
                        du - E * c.r, gd.theta[c.i], gd.theta[c.j], 1.0, 1.0, t.hist[k]);
-    if (t.hist[k].sliding) {
-      // Consistent tangent of the projection: dft = mu dfn s - KT (mu FN / |ft_trial|) (1 - s s) du_t.
-      const TangentialTrial tt =
-          tangential_trial(b.hist[k], t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j], du - E * c.r,
-                           gd.theta[c.i], gd.theta[c.j], law.tangential.stiffness(o.kn));
-      const double tn = tt.trial.norm();
-      t.slip_ratio[k] = tn > 0 ? std::min(1.0, t.hist[k].ft.norm() / tn) : 1.0;
+    if (net.frictional && t.hist[k].touching && o.h > 0) {
+      // The trial force carried - KT(h) du_t depends on h through KT = KT(h) (dKT/dh = KT / 2h for
+      // Hertz-Mindlin) and, when KT fell, through the rescaling of the carried force by KT / KT_old.
+      const double kt = law.tangential.stiffness(o.kn);
+      const TangentialTrial tt = tangential_trial(b.hist[k], t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j],
+                                                  du - E * c.r, gd.theta[c.i], gd.theta[c.j], kt);
+      const double ktp = kt / (2 * o.h);
+      Vec3 dtrial = -ktp * tt.dut;
+      if (b.hist[k].touching && kt < b.hist[k].kt) dtrial += (ktp / kt) * tt.carried;
+      if (t.hist[k].sliding) {
+        // Consistent tangent of the projection: dft = mu dfn s + (mu FN / |trial|) (1 - s s) d trial.
+        const double tn = tt.trial.norm();
+        t.slip_ratio[k] = tn > 0 ? std::min(1.0, t.hist[k].ft.norm() / tn) : 1.0;
+        const Vec3 s = tn > 0 ? Vec3(tt.trial / tn) : Vec3::Zero();
+        dtrial = t.slip_ratio[k] * (dtrial - s * s.dot(dtrial));
+      }
+      t.dft_dh[k] = dtrial;
     }
     g.segment<3>(d.translation(c.aj)) += o.f;
     g.segment<3>(d.translation(c.ai)) -= o.f;
@@ -165,41 +179,46 @@ Network trial_network(const Base& b, const Trial& t) {
   return net;
 }
 
-// Newton matrix -dR/dq: K (+ geometric) + d(V sigma)/de on the strain diagonal, the grain block
-// shifted by s (floppy modes), identity on a prescribed strain.
-SparseMatrix newton_matrix(const Network& net, const Loading& load, double regularization, bool symmetric) {
-  StiffnessSettings ks;
-  ks.geometric = !symmetric;
-  ks.symmetric_sliding = symmetric;
-  SparseMatrix K = assemble_stiffness(net, ks).K;
+// What the Newton iterations keep across increments: the tangent's pattern and slots, and the
+// preconditioner's symbolic analysis and last numeric factor (tangent.hpp).
+struct Workspace {
+  TangentAssembler assembler;
+  TangentSolver solver;
+  SparseMatrix exact, approx;
+  int lu_solves = 0;
+  double assembly_seconds = 0;
+  Workspace(const Network& net, Eigen::VectorXd scale)
+      : assembler(net), solver(assembler.pattern(), std::move(scale)) {}
+};
+
+// Rows of R in the Newton residual's units: force / a^2 P, torque / a^3 P, stress / P.
+Eigen::VectorXd residual_scale(const Network& net, double a, double P) {
   const DofLayout& d = net.dofs;
-  double mean_diag = 0;
-  for (int k = 0; k < d.grain_dofs(); ++k) mean_diag += K.coeff(k, k);
-  mean_diag /= std::max(1, d.grain_dofs());
-  std::vector<Eigen::Triplet<double>> extra;
-  for (int k = 0; k < d.grain_dofs(); ++k) extra.emplace_back(k, k, regularization * mean_diag);
-  for (int k = 0; k < 3; ++k) extra.emplace_back(d.strain(k), d.strain(k), net.volume * load.sigma[k]);
-  SparseMatrix D(d.size(), d.size());
-  D.setFromTriplets(extra.begin(), extra.end());
-  K += D;
-  if (load.axis1_fixed) {
-    const int e0 = d.strain(0);
-    for (int col = 0; col < K.outerSize(); ++col)
-      for (SparseMatrix::InnerIterator it(K, col); it; ++it)
-        if (it.row() == e0 || it.col() == e0) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
-  }
-  K.prune(0.0);
-  return K;
+  Eigen::VectorXd s(d.size());
+  s.head(3 * d.active).setConstant(1.0 / (a * a * P));
+  if (d.rotations) s.segment(3 * d.active, 3 * d.active).setConstant(1.0 / (a * a * a * P));
+  s.tail(d.strains).setConstant(1.0 / (net.volume * P));
+  return s;
 }
 
 struct NewtonOutcome {
   bool converged = false, singular = false;
-  int iterations = 0, factorizations = 0;
+  int iterations = 0;
   Trial trial;
 };
 
+// Exact solve of the consistent tangent, for when GMRES fails even with a fresh factor (a tangent
+// far from its symmetric part, near a mechanism): UMFPACK LU.
+bool lu_solve(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  Eigen::UmfPackLU<SparseMatrix> lu;
+  lu.compute(exact);
+  if (lu.info() != Eigen::Success) return false;
+  x = lu.solve(b);
+  return x.allFinite();
+}
+
 NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set, double a, double P,
-                     const Eigen::VectorXd& guess) {
+                     const Eigen::VectorXd& guess, Workspace& ws) {
   NewtonOutcome res;
   const DofLayout& d = b.net.dofs;
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(d.size());
@@ -212,54 +231,27 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
     Trial tg = evaluate(b, g, load, a, P);
     if (tg.scaled < t.scaled) t = std::move(tg);
   }
-  // Tangents, cheapest first. (1) symmetric: G^T k G without the sliding coupling and without
-  // K_geo, factored by CHOLMOD (LLT, ~3x faster than UMFPACK at 500 grains, far more at 4000);
-  // an approximate Newton matrix, so it converges linearly. (2) consistent: the exact tangent
-  // (sliding coupling, K_geo; not symmetric), UMFPACK LU. Chord iterations: a factorization is
-  // reused while it cuts the residual 10x per iteration; when fresh symmetric ones do not (twice),
-  // or give no descent, the consistent tangent takes over for the rest of the increment.
-  Eigen::UmfPackLU<SparseMatrix> lu;
-  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt;
-  llt.cholmod().print = 0;  // a failed LLT is expected (indefinite tangent) and handled: no stderr line
-  SparseMatrix J;  // the factorizations keep a reference to the matrix: it must outlive the solves
-  bool symmetric = set.symmetric_first, fresh = false, have = false;
-  int slow_symmetric = 0;
+  // Inexact Newton: each step solves the consistent tangent by GMRES preconditioned with a CHOLMOD
+  // factor of its symmetric part (possibly from an earlier iterate or increment: tangent.hpp),
+  // UMFPACK when that fails.
   for (int it = 0; it < set.max_iterations; ++it) {
     if (t.scaled < set.tolerance) {
       res.converged = true;
       break;
     }
     res.iterations = it + 1;
-    if (!have) {
-      J = newton_matrix(trial_network(b, t), load, set.regularization, symmetric);
-      bool ok;
-      if (symmetric) {
-        llt.compute(J);
-        ok = llt.info() == Eigen::Success;
-        if (!ok) {  // not positive definite after all: use the consistent tangent
-          symmetric = false;
-          --it;
-          continue;
-        }
-      } else {
-        lu.compute(J);
-        ok = lu.info() == Eigen::Success;
-      }
-      if (!ok) {
+    const auto ta = std::chrono::steady_clock::now();
+    ws.assembler.assemble(trial_network(b, t), t.dft_dh, load.sigma, set.regularization, load.axis1_fixed ? 0 : -1, ws.exact,
+                          ws.approx);
+    ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
+    Eigen::VectorXd step;
+    const LinearSolveInfo li = ws.solver.solve(ws.exact, ws.approx, t.R, step);
+    if (!li.converged || !step.allFinite()) {
+      ++ws.lu_solves;
+      if (!lu_solve(ws.exact, t.R, step)) {
         res.singular = true;
         break;
       }
-      have = fresh = true;
-      ++res.factorizations;
-    }
-    Eigen::VectorXd step = symmetric ? Eigen::VectorXd(llt.solve(t.R)) : Eigen::VectorXd(lu.solve(t.R));
-    if (!step.allFinite()) {
-      if (symmetric) {
-        symmetric = have = false;
-        continue;
-      }
-      res.singular = true;
-      break;
     }
     // Trust region: at most 1e-3 of strain and 1e-2 a of grain motion per iteration. Without it a
     // step from a near-singular tangent can land on the spurious root V -> 0 (every contact open,
@@ -278,18 +270,10 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       lambda *= 0.5;
       next = evaluate(b, t.dq + lambda * step, load, a, P);
     }
-    const bool descent = next.scaled < t.scaled, fast = next.scaled < 0.1 * t.scaled;
-    const bool was_symmetric = symmetric;
-    // The approximate tangent is not enough here: after no descent, or two slow steps from fresh
-    // factorizations (one slow step is also what the Hertz nonlinearity alone can give).
-    if (fresh && symmetric && (!descent || (!fast && ++slow_symmetric >= 2))) symmetric = have = false;
-    if (!descent) {
-      if (fresh && !was_symmetric) break;  // no descent even with a fresh exact tangent: give up
-      have = false;                        // stale or approximate: refactor and retry from here
-      continue;
-    }
-    if (!fast) have = false;
-    fresh = false;
+    if (std::getenv("QG_DEBUG_NEWTON"))
+      std::fprintf(stderr, "newton it %d: scaled %.3e -> %.3e, gmres %d (res %.2e%s), lambda %g\n", it, t.scaled,
+                   next.scaled, li.iterations, li.relative_residual, li.refactored ? ", refactored" : "", lambda);
+    if (!(next.scaled < t.scaled)) break;  // no descent along an (inexact) Newton direction: halve the increment
     t = std::move(next);
   }
   if (!res.converged && t.scaled < set.tolerance) res.converged = true;
@@ -344,6 +328,7 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
   rec.coulomb_excess = -1;
   rec.min_slip_work = 0;
   const double a = before.net.mean_diameter;
+  const GrainDisplacements gd = to_grains(before.net, t.dq);
   for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
     const NetworkContact& c = b.net.contacts[k];
     const Contact& sc = s.contacts[c.state_index];
@@ -355,7 +340,6 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
     // Plastic slip = tangential displacement minus its elastic part (ft_new - ft_carried) / -KT;
     // the dissipation -ft_new . slip must be >= 0.
     const NetworkContact& c0 = before.net.contacts[k];
-    const GrainDisplacements gd = to_grains(before.net, t.dq);
     const Vec3 du = gd.u[c.j] - gd.u[c.i];
     const double kt = before.net.law.tangential.stiffness(t.out[k].kn);
     const TangentialTrial tt = tangential_trial(before.hist[k], t.r[k], s.grains.r[c.i], s.grains.r[c.j],
@@ -370,6 +354,7 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
 
 PathResult StaticPath::run(const State& initial) const {
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   const PathSettings& set = settings_;
   PathResult out;
   const double P = require_equilibrium(initial);
@@ -394,6 +379,9 @@ PathResult StaticPath::run(const State& initial) const {
     h.touching = c.h > 0;
     h.sliding = initial.contacts[c.state_index].sliding;
   }
+  const auto ts = std::chrono::steady_clock::now();
+  Workspace ws(b.net, residual_scale(b.net, a, P));
+  out.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
   const Vec3 L0 = initial.cell.L;
   const double V0 = initial.cell.volume();
   const Mat3 sigma0 = contact_stress(initial);
@@ -419,6 +407,7 @@ PathResult StaticPath::run(const State& initial) const {
   Eigen::VectorXd last_dq;
   double last_step = step;
   int last_direction = direction;
+  int gmres_before = 0, factors_before = 0;
   out.end = PathEnd::MaxIncrements;
   for (int inc = 0; inc < set.max_increments; ++inc) {
     if (set.stop_requested && *set.stop_requested) {
@@ -434,7 +423,8 @@ PathResult StaticPath::run(const State& initial) const {
       l.e1 = direction * step;
     } else {
       const double goal = next_turn < turns.size() ? (direction > 0 ? turns[next_turn] : 0.0) : set.q_max;
-      q_target = q + direction * step;
+      // On the grid of the step (the state's own q/P, ~1e-7, would otherwise leave a sliver at the end).
+      q_target = direction > 0 ? step * (std::floor(q / step + 1e-3) + 1) : step * (std::ceil(q / step - 1e-3) - 1);
       const double snap = 1e-9 * std::max(1.0, std::abs(goal));  // no sliver increment from round-off
       if ((direction > 0 && q_target >= goal - snap) || (direction < 0 && q_target <= goal + snap)) {
         q_target = goal;
@@ -445,7 +435,7 @@ PathResult StaticPath::run(const State& initial) const {
     // Previous increment as predictor, scaled by the ratio of the load steps (same direction only).
     Eigen::VectorXd guess;
     if (last_dq.size() && last_direction == direction) guess = (step / last_step) * last_dq;
-    NewtonOutcome nw = newton(b, l, set, a, P, guess);
+    NewtonOutcome nw = newton(b, l, set, a, P, guess, ws);
     if (!nw.converged) {
       if (halvings < set.max_halvings) {
         step *= 0.5;
@@ -469,6 +459,10 @@ PathResult StaticPath::run(const State& initial) const {
     last_direction = direction;
     IncrementRecord rec = verify(before, b, nw.trial, l, P, L0, V0);
     rec.iterations = nw.iterations;
+    rec.gmres_iterations = ws.solver.gmres_iterations() - gmres_before;
+    rec.factorizations = ws.solver.factorizations() - factors_before;
+    gmres_before = ws.solver.gmres_iterations();
+    factors_before = ws.solver.factorizations();
     rec.halvings = halvings;
     out.records.push_back(rec);
     const bool ok = rec.residual < set.verify_tol && rec.coulomb_excess <= 1e-9 && rec.min_slip_work >= -1e-12;
@@ -511,19 +505,26 @@ PathResult StaticPath::run(const State& initial) const {
   out.q_end = q;
   out.final_state = b.state;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  out.factorizations = ws.solver.factorizations();
+  out.gmres_iterations = ws.solver.gmres_iterations();
+  out.lu_solves = ws.lu_solves;
+  out.factor_seconds = ws.solver.factor_seconds();
+  out.gmres_seconds = ws.solver.gmres_seconds();
+  out.assembly_seconds = ws.assembly_seconds;
   return out;
 }
 
 void write_path_csv(const PathResult& r, const std::string& path) {
   write_file_atomic(path, [&](std::ostream& o) {
     o << "eps_a,eps_v,q_over_P,sigma_1,sigma_2,sigma_3,n_sliding,n_open,iterations,halvings,residual,"
-         "max_force,max_torque,stress_error,coulomb_excess,min_slip_work\n";
+         "max_force,max_torque,stress_error,coulomb_excess,min_slip_work,gmres_iterations,factorizations\n";
     char buf[512];
     for (const auto& x : r.records) {
-      std::snprintf(buf, sizeof buf, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
+      std::snprintf(buf, sizeof buf, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d,%d\n",
                     x.eps_a, x.eps_v, x.q_over_P, x.sigma[0], x.sigma[1], x.sigma[2], x.n_sliding, x.n_open,
                     x.iterations, x.halvings, x.residual, x.max_force, x.max_torque, x.stress_error,
-                    x.coulomb_excess, x.min_slip_work);
+                    x.coulomb_excess, x.min_slip_work, x.gmres_iterations, x.factorizations);
       o << buf;
     }
   });
@@ -540,6 +541,14 @@ nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
   j["active_grains"] = r.active_grains;
   j["contacts"] = r.contacts;
   j["seconds"] = r.seconds;
+  j["cpu_seconds"] = r.cpu_seconds;
+  j["factorizations"] = r.factorizations;
+  j["gmres_iterations"] = r.gmres_iterations;
+  j["lu_solves"] = r.lu_solves;
+  j["factor_seconds"] = r.factor_seconds;
+  j["gmres_seconds"] = r.gmres_seconds;
+  j["assembly_seconds"] = r.assembly_seconds;
+  j["setup_seconds"] = r.setup_seconds;
   if (!r.records.empty()) {
     const auto& last = r.records.back();
     j["last"] = {{"eps_a", last.eps_a}, {"eps_v", last.eps_v}, {"q_over_P", last.q_over_P},

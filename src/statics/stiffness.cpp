@@ -33,7 +33,8 @@ Mat3 local_block(const Network& net, const NetworkContact& c, bool symmetric_sli
   return k;
 }
 
-// Columns of one contact's DOFs, in the order u_i, u_j, theta_i, theta_j, strains.
+}  // namespace
+
 std::vector<int> contact_columns(const DofLayout& d, const NetworkContact& c) {
   std::vector<int> cols;
   for (int a = 0; a < 3; ++a) cols.push_back(d.translation(c.ai) + a);
@@ -110,7 +111,42 @@ Eigen::MatrixXd geometric_block(const DofLayout& d, const NetworkContact& c) {
   return K;
 }
 
-}  // namespace
+Eigen::MatrixXd contact_main_block(const Network& net, const NetworkContact& c, bool symmetric_sliding,
+                                   const Vec3& dft_dh) {
+  const DofLayout& d = net.dofs;
+  const int ncol = 6 + (d.rotations ? 6 : 0) + d.strains;
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(ncol, ncol);
+  if (!c.rows()) return out;
+  // G_c = d delta_local / d q_c (rigidity_matrix's rows), written out element by element: GCC 12
+  // warns falsely (-Warray-bounds) on Eigen's AVX-512 products of these small blocks.
+  const Vec3 frame[3] = {c.n, c.t1, c.t2};
+  double G[3][18] = {};
+  const int s0 = d.rotations ? 12 : 6;
+  for (int r = 0; r < 3; ++r) {
+    const Vec3 nxr = c.n.cross(frame[r]);  // frame_r . (n x theta) = theta . (frame_r x n) = -theta . nxr
+    for (int a = 0; a < 3; ++a) {
+      G[r][a] = -frame[r][a];
+      G[r][3 + a] = frame[r][a];
+      if (d.rotations) {
+        G[r][6 + a] = -c.lever_i * nxr[a];
+        G[r][9 + a] = -c.lever_j * nxr[a];
+      }
+    }
+    for (int k = 0; k < d.strains; ++k) G[r][s0 + k] = -frame[r].dot(strain_basis(k) * c.r);
+  }
+  Mat3 k = local_block(net, c, symmetric_sliding);
+  if (c.rows() == 3) {  // ft following the deflection (dh = -delta_n): df = -k delta
+    k(1, 0) += c.t1.dot(dft_dh);
+    k(2, 0) += c.t2.dot(dft_dh);
+  }
+  // A frictionless contact's k has only its (n, n) entry: the full product is the same.
+  double kG[3][18];
+  for (int r = 0; r < 3; ++r)
+    for (int b = 0; b < ncol; ++b) kG[r][b] = k(r, 0) * G[0][b] + k(r, 1) * G[1][b] + k(r, 2) * G[2][b];
+  for (int b = 0; b < ncol; ++b)
+    for (int a = 0; a < ncol; ++a) out(a, b) = G[0][a] * kG[0][b] + G[1][a] * kG[1][b] + G[2][a] * kG[2][b];
+  return out;
+}
 
 SparseMatrix local_stiffness(const Network& net, bool symmetric_sliding) {
   Triplets t;

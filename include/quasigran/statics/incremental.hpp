@@ -10,9 +10,10 @@
 // the new deflection, tangential force carried with the contact frame, incremented by -KT du_t,
 // rescaled when KT falls, projected on the Coulomb circle (sliding), zero when the contact opens
 // (a contact may close again; none is ever created). The projection makes R semismooth; it is
-// solved by Newton's method with the consistent tangent (sticking, sliding and open blocks, plus
-// the geometric term) factored by UMFPACK (the sliding tangent is not symmetric), with a
-// backtracking line search. An increment that does not converge is halved, up to
+// solved by an inexact Newton method: the consistent tangent (sticking, sliding and open blocks,
+// plus the geometric term; not symmetric) is solved by GMRES preconditioned with a CHOLMOD factor
+// of its symmetric part, kept across iterations and increments (tangent.hpp), UMFPACK LU as the
+// last resort; a backtracking line search. An increment that does not converge is halved, up to
 // max_halvings times; then the path stops and says why.
 //
 // Every accepted increment is verified independently of the solver on the updated State:
@@ -41,7 +42,6 @@ struct PathSettings {
   int max_halvings = 8;
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
-  bool symmetric_first = true;   // try the symmetric CHOLMOD tangent before the exact UMFPACK one
   const bool* stop_requested = nullptr;
 };
 
@@ -49,6 +49,7 @@ struct IncrementRecord {
   double eps_a = 0, eps_v = 0, q_over_P = 0;
   double sigma[3] = {0, 0, 0};
   int n_sliding = 0, n_open = 0, iterations = 0, halvings = 0;
+  int gmres_iterations = 0, factorizations = 0;  // linear algebra of this increment (halved tries included)
   double residual = 0;           // independent check: max of the scaled force, torque, stress errors
   double max_force = 0, max_torque = 0, stress_error = 0;
   double coulomb_excess = 0;     // max (|FT| - mu FN) / (mu <FN>), <= 1e-9 when satisfied
@@ -64,7 +65,11 @@ struct PathResult {
   std::string reason;
   double q_end = 0;                      // q/P of the last accepted increment
   double pressure = 0;                   // P: the lateral stresses held
-  double seconds = 0;
+  double seconds = 0;             // wall time
+  double cpu_seconds = 0;         // process CPU time over the run (all threads)
+  int factorizations = 0, gmres_iterations = 0, lu_solves = 0;
+  double factor_seconds = 0, gmres_seconds = 0, assembly_seconds = 0;  // wall time of each part
+  double setup_seconds = 0;      // pattern, slots and symbolic analysis (once per path)
   int active_grains = 0, contacts = 0;
   State final_state;
 };

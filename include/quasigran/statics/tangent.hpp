@@ -1,0 +1,97 @@
+#pragma once
+// The Newton matrices of the incremental problem (incremental.hpp), and the linear solver that
+// uses them.
+//
+// TangentAssembler fixes one sparsity pattern for a whole path: every contact of the network
+// (whatever its status: an open contact may close again, a sticking one slide), the grain-block
+// diagonal and the strain block. Each assembly then only refills values, contact by contact, into
+// two matrices of that pattern:
+//   exact  -dR/dq, the consistent tangent: G^T k G with the sliding coupling, + K_geo, + the
+//          derivative of V sigma_target on the strain rows (all 3x3 terms);
+//   approx its symmetric positive definite part: no sliding coupling, no K_geo, the volume term
+//          on the diagonal only, for CHOLMOD.
+// Both carry the same shift on the grain block (floppy modes) and, on a strain-controlled axis, an
+// identity row and column.
+//
+// TangentSolver solves exact * x = b by GMRES, right-preconditioned with a CHOLMOD supernodal
+// factor of approx. The symbolic analysis is done once per pattern; the numeric factor is kept
+// across Newton iterations and increments, and refreshed only when GMRES needs many iterations
+// (the tangent has drifted from the factored one). Equations are scaled to the Newton residual's
+// units (force / a^2 P, torque / a^3 P, stress / P) so that the GMRES norm is the one that matters.
+#include "quasigran/statics/rigidity.hpp"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/SparseCore>
+#include <memory>
+#include <vector>
+
+namespace qg::statics {
+
+class TangentAssembler {
+ public:
+  explicit TangentAssembler(const Network& net);
+  // net: the network at the trial configuration (same contacts as at construction, any status);
+  // sigma: the target stresses (their V sigma is the strain rows' load); shift: relative diagonal
+  // shift of the grain block; fixed_strain: a strain DOF index (0..2) that is prescribed, or -1.
+  // dft_dh: per contact, the derivative of its tangential force with respect to the deflection
+  // over the increment (contact_main_block); empty for none.
+  void assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma, double shift,
+                int fixed_strain, SparseMatrix& exact, SparseMatrix& approx) const;
+  const SparseMatrix& pattern() const { return pattern_; }
+
+ private:
+  SparseMatrix pattern_;               // the union pattern (values unused)
+  std::vector<int> slot_offset_;       // contact k's slots: slots_[slot_offset_[k] ...], column-major block
+  std::vector<int> slots_;             // positions into the value array
+  std::vector<int> diagonal_slots_;    // position of (i, i)
+  std::vector<int> strain_slots_;      // (strain k, strain l), row-major 3x3 (or strains^2)
+};
+
+struct TangentSolverSettings {
+  double tolerance = 1e-4;       // GMRES: relative scaled residual of the linear system
+  int restart = 60;
+  int max_iterations = 120;
+  int refactor_after = 30;       // refresh the factor when GMRES needed more iterations than this
+};
+
+struct LinearSolveInfo {
+  bool converged = false;
+  int iterations = 0;            // GMRES iterations (one preconditioner solve each)
+  bool refactored = false;       // a fresh factorization was made for this solve
+  double relative_residual = 0;
+};
+
+class TangentSolver {
+ public:
+  TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_scale, TangentSolverSettings settings = {});
+  // Factors approx (same pattern as at construction). False when it is not positive definite.
+  bool factorize(const SparseMatrix& approx);
+  bool has_factor() const { return factored_; }
+  // Solves exact x = b; refactors from approx when the stale factor makes GMRES slow or fail.
+  LinearSolveInfo solve(const SparseMatrix& exact, const SparseMatrix& approx, const Eigen::VectorXd& b,
+                        Eigen::VectorXd& x);
+  int factorizations() const { return factorizations_; }
+  int gmres_iterations() const { return gmres_iterations_; }
+  double factor_seconds() const { return factor_seconds_; }
+  double gmres_seconds() const { return gmres_seconds_; }
+
+ private:
+  LinearSolveInfo gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+
+  std::unique_ptr<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>> llt_;
+  Eigen::VectorXd scale_;        // row scaling D
+  TangentSolverSettings settings_;
+  bool factored_ = false;
+  int factorizations_ = 0, gmres_iterations_ = 0;
+  double factor_seconds_ = 0, gmres_seconds_ = 0;
+};
+
+// Restarted GMRES with right preconditioning: solves A x = b for x (starting from 0), where
+// apply_a(v) = A v and apply_m(v) ~ A^-1 v. Stops when |b - A x| <= tolerance |b|.
+template <class ApplyA, class ApplyM>
+LinearSolveInfo gmres_solve(const ApplyA& apply_a, const ApplyM& apply_m, const Eigen::VectorXd& b,
+                            Eigen::VectorXd& x, double tolerance, int restart, int max_iterations);
+
+}  // namespace qg::statics
+
+#include "quasigran/statics/gmres.ipp"

@@ -1,0 +1,166 @@
+// GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
+// AVX-512 headers where Eigen reduces dynamic-size vectors; the pragma must precede the includes.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "quasigran/statics/tangent.hpp"
+
+#include "quasigran/statics/stiffness.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+
+namespace qg::statics {
+
+namespace {
+
+// Position of (row, col) in a compressed column-major matrix (the entry must exist).
+int slot_of(const SparseMatrix& m, int row, int col) {
+  const int* begin = m.innerIndexPtr() + m.outerIndexPtr()[col];
+  const int* end = m.innerIndexPtr() + m.outerIndexPtr()[col + 1];
+  const int* it = std::lower_bound(begin, end, row);
+  return static_cast<int>(it - m.innerIndexPtr());
+}
+
+}  // namespace
+
+TangentAssembler::TangentAssembler(const Network& net) {
+  const DofLayout& d = net.dofs;
+  std::vector<Eigen::Triplet<double>> t;
+  std::vector<std::vector<int>> cols(net.contacts.size());
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    cols[k] = contact_columns(d, net.contacts[k]);
+    total += cols[k].size() * cols[k].size();
+  }
+  t.reserve(total + d.size() + 9);
+  for (const auto& c : cols)
+    for (int a : c)
+      for (int b : c) t.emplace_back(a, b, 1.0);
+  for (int i = 0; i < d.size(); ++i) t.emplace_back(i, i, 1.0);
+  for (int k = 0; k < d.strains; ++k)
+    for (int l = 0; l < d.strains; ++l) t.emplace_back(d.strain(k), d.strain(l), 1.0);
+  pattern_.resize(d.size(), d.size());
+  pattern_.setFromTriplets(t.begin(), t.end());
+  pattern_.makeCompressed();
+
+  slot_offset_.resize(net.contacts.size() + 1, 0);
+  slots_.reserve(total);
+  for (std::size_t k = 0; k < cols.size(); ++k) {
+    slot_offset_[k] = static_cast<int>(slots_.size());
+    for (int b : cols[k])    // column-major over the block: (a, b) at b * ncol + a
+      for (int a : cols[k]) slots_.push_back(slot_of(pattern_, a, b));
+  }
+  slot_offset_.back() = static_cast<int>(slots_.size());
+  diagonal_slots_.resize(d.size());
+  for (int i = 0; i < d.size(); ++i) diagonal_slots_[i] = slot_of(pattern_, i, i);
+  for (int k = 0; k < d.strains; ++k)
+    for (int l = 0; l < d.strains; ++l) strain_slots_.push_back(slot_of(pattern_, d.strain(k), d.strain(l)));
+}
+
+void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma,
+                                double shift, int fixed_strain, SparseMatrix& exact, SparseMatrix& approx) const {
+  const DofLayout& d = net.dofs;
+  if (exact.nonZeros() != pattern_.nonZeros()) exact = pattern_;
+  if (approx.nonZeros() != pattern_.nonZeros()) approx = pattern_;
+  double* ve = exact.valuePtr();
+  double* va = approx.valuePtr();
+  std::fill(ve, ve + exact.nonZeros(), 0.0);
+  std::fill(va, va + approx.nonZeros(), 0.0);
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    const NetworkContact& c = net.contacts[k];
+    if (c.status == ContactStatus::Open) continue;
+    const int* slot = slots_.data() + slot_offset_[k];
+    const Vec3 w = dft_dh.empty() ? Vec3::Zero() : dft_dh[k];
+    const Eigen::MatrixXd main_exact = contact_main_block(net, c, false, w) + geometric_block(d, c);
+    const Eigen::MatrixXd main_sym =
+        c.status == ContactStatus::Sliding ? contact_main_block(net, c, true) : contact_main_block(net, c, false);
+    const Eigen::Index nn = main_exact.size();
+    for (Eigen::Index e = 0; e < nn; ++e) {  // both column-major, as the slots
+      ve[slot[e]] += main_exact.data()[e];
+      va[slot[e]] += main_sym.data()[e];
+    }
+  }
+  // Floppy modes: a small shift of the grain block, relative to its mean diagonal.
+  double mean = 0;
+  for (int i = 0; i < d.grain_dofs(); ++i) mean += va[diagonal_slots_[i]];
+  mean /= std::max(1, d.grain_dofs());
+  for (int i = 0; i < d.grain_dofs(); ++i) {
+    ve[diagonal_slots_[i]] += shift * mean;
+    va[diagonal_slots_[i]] += shift * mean;
+  }
+  // -d(V sigma_k)/de_l = V sigma_k (V = V0 prod (1 - e_l)): all terms in exact, the diagonal in approx.
+  for (int k = 0; k < std::min(3, d.strains); ++k)
+    for (int l = 0; l < std::min(3, d.strains); ++l) {
+      ve[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
+      if (k == l) va[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
+    }
+  if (fixed_strain >= 0) {  // prescribed strain: identity row and column
+    const int e = d.strain(fixed_strain);
+    for (SparseMatrix* m : {&exact, &approx})
+      for (int col = 0; col < m->outerSize(); ++col)
+        for (SparseMatrix::InnerIterator it(*m, col); it; ++it)
+          if (it.row() == e || it.col() == e) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
+  }
+}
+
+TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_scale, TangentSolverSettings settings)
+    : llt_(std::make_unique<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>>()),
+      scale_(std::move(row_scale)),
+      settings_(settings) {
+  llt_->cholmod().print = 0;  // a failed LLT is handled by the caller: no stderr line
+  llt_->analyzePattern(pattern);
+}
+
+namespace {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+bool TangentSolver::factorize(const SparseMatrix& approx) {
+  const auto t0 = std::chrono::steady_clock::now();
+  llt_->factorize(approx);
+  factor_seconds_ += since(t0);
+  factored_ = llt_->info() == Eigen::Success;
+  if (factored_) ++factorizations_;
+  return factored_;
+}
+
+LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  const auto t0 = std::chrono::steady_clock::now();
+  // Scaled system (D A M^-1 D^-1) y = D b, x = M^-1 D^-1 y: GMRES minimises the scaled residual.
+  const Eigen::VectorXd inv = scale_.cwiseInverse();
+  auto apply_a = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd { return scale_.cwiseProduct(exact * v); };
+  auto apply_m = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+    return llt_->solve(inv.cwiseProduct(v));
+  };
+  // apply_m maps scaled residuals to unknowns and apply_a unknowns to scaled residuals.
+  const double tol = std::getenv("QG_GMRES_TOL") ? std::atof(std::getenv("QG_GMRES_TOL")) : settings_.tolerance;
+  LinearSolveInfo info = gmres_solve(apply_a, apply_m, scale_.cwiseProduct(b), x, tol,
+                                     settings_.restart, settings_.max_iterations);
+  gmres_iterations_ += info.iterations;
+  gmres_seconds_ += since(t0);
+  return info;
+}
+
+LinearSolveInfo TangentSolver::solve(const SparseMatrix& exact, const SparseMatrix& approx,
+                                     const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  bool refactored = false;
+  if (!factored_) {
+    if (!factorize(approx)) return {};
+    refactored = true;
+  }
+  LinearSolveInfo info = gmres(exact, b, x);
+  if (!refactored && (!info.converged || info.iterations > settings_.refactor_after)) {
+    // The factor is stale: refresh it and solve again.
+    if (!factorize(approx)) return {};
+    const int before = info.iterations;
+    info = gmres(exact, b, x);
+    info.iterations += before;
+    refactored = true;
+  }
+  info.refactored = refactored;
+  return info;
+}
+
+}  // namespace qg::statics
