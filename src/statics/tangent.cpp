@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 
 namespace qg::statics {
@@ -109,6 +110,10 @@ TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_sc
       settings_(settings) {
   llt_->cholmod().print = 0;  // a failed LLT is handled by the caller: no stderr line
   llt_->analyzePattern(pattern);
+  if (std::getenv("QG_DEBUG_NEWTON"))
+    std::fprintf(stderr, "cholmod: n %ld, nnz(A) %ld, nnz(L) %.3g, flops %.3g, ordering %d\n", long(pattern.rows()),
+                 long(pattern.nonZeros()), llt_->cholmod().lnz, llt_->cholmod().fl,
+                 llt_->cholmod().method[llt_->cholmod().selected].ordering);
 }
 
 namespace {
@@ -135,8 +140,7 @@ LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::Vec
     return llt_->solve(inv.cwiseProduct(v));
   };
   // apply_m maps scaled residuals to unknowns and apply_a unknowns to scaled residuals.
-  const double tol = std::getenv("QG_GMRES_TOL") ? std::atof(std::getenv("QG_GMRES_TOL")) : settings_.tolerance;
-  LinearSolveInfo info = gmres_solve(apply_a, apply_m, scale_.cwiseProduct(b), x, tol,
+  LinearSolveInfo info = gmres_solve(apply_a, apply_m, scale_.cwiseProduct(b), x, settings_.tolerance,
                                      settings_.restart, settings_.max_iterations);
   gmres_iterations_ += info.iterations;
   gmres_seconds_ += since(t0);

@@ -1,0 +1,199 @@
+#!/usr/bin/python3
+"""Speed against error: the static solver at several increment sizes and MD NCC at several
+inertia numbers, from one equilibrium state, along the same triaxial path up to q/P = q_max.
+
+Error of a run: the largest relative deviation of its axial strain from the reference at the
+check loads q/P = q_max/4, q_max/2, 3 q_max/4, q_max, where the reference is the static solver
+with the finest increment (its own convergence is reported: the next-finest run's error).
+Cost: CPU seconds of the whole process (/usr/bin/time: user + system), one thread
+(OMP_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1), so that a shared machine inflates neither much.
+
+    bench/static_vs_md_speed.py STATE --out DIR [--q-max 0.8] [--dq 0.4,0.2,...] [--inertia 1e-3,...]
+
+Writes DIR/runs/*, DIR/speed_vs_error.csv, DIR/speed_vs_error.png, prints a Markdown table.
+Runs whose CSV already exists are not rerun (delete DIR/runs to redo them).
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+QG = os.path.join(ROOT, "build", "bin", "quasigran")
+
+
+def timed(cmd, log):
+    """Runs cmd with one thread; returns its CPU seconds (user + system)."""
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    tfile = log + ".time"
+    full = ["/usr/bin/time", "-f", "%U %S %e", "-o", tfile] + cmd
+    with open(log, "w") as f:
+        rc = subprocess.call(full, stdout=f, stderr=subprocess.STDOUT, env=env)
+    u, s, e = (float(x) for x in open(tfile).read().split()[-3:])
+    with open(tfile, "w") as f:
+        f.write(f"{u} {s} {e} {rc}\n")
+    return u + s, e, rc
+
+
+def read_time(log):
+    u, s, e, rc = open(log + ".time").read().split()
+    return float(u) + float(s), float(e), int(rc)
+
+
+def read_curve(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return [(float(r["q_over_P"]), float(r["eps_a"]), float(r["eps_v"])) for r in rows]
+
+
+def eps_at(curve, q):
+    """Axial strain where q/P first reaches q (linear interpolation between rows)."""
+    for (q0, e0, _), (q1, e1, _) in zip(curve, curve[1:]):
+        if q0 < q <= q1 and q1 > q0:
+            return e0 + (e1 - e0) * (q - q0) / (q1 - q0)
+    return math.nan
+
+
+def interp(xs, ys, x):
+    for x0, x1, y0, y1 in zip(xs, xs[1:], ys, ys[1:]):
+        if x0 <= x <= x1 and x1 > x0:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    return math.nan
+
+
+def agreement_report(static, md, q_max):
+    """q/P at equal eps_a; eps_a and eps_v at equal q/P (q/P >= 0.1), on the static rows."""
+    md_rising = []
+    for q, e, v in md:  # the first branch up to q_max, made monotonic in q for the inverse
+        if md_rising and q <= md_rising[-1][0]:
+            continue
+        md_rising.append((q, e, v))
+        if q >= q_max:
+            break
+    qd = erel = vrel = 0.0
+    for q, e, v in static[1:]:
+        qm = interp([r[1] for r in md], [r[0] for r in md], e)
+        if math.isfinite(qm):
+            qd = max(qd, abs(qm - q))
+        if q >= 0.1 - 1e-9:
+            em = interp([r[0] for r in md_rising], [r[1] for r in md_rising], q)
+            vm = interp([r[0] for r in md_rising], [r[2] for r in md_rising], q)
+            if math.isfinite(em):
+                erel = max(erel, abs(em - e) / e)
+            if math.isfinite(vm) and v > 0:
+                vrel = max(vrel, abs(vm - v) / v)
+    return {"max_q_diff": qd, "max_rel_eps_a_diff": erel, "max_rel_eps_v_diff": vrel}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("state")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--q-max", type=float, default=0.8)
+    ap.add_argument("--dq", default="0.4,0.2,0.1,0.05,0.025,0.0125")
+    ap.add_argument("--inertia", default="1e-3,3e-4,1e-4,3e-5,1e-5")
+    ap.add_argument("--zeta", type=float, default=0.7)
+    args = ap.parse_args()
+    runs = os.path.join(args.out, "runs")
+    os.makedirs(runs, exist_ok=True)
+    dqs = sorted((float(x) for x in args.dq.split(",")), reverse=True)
+    inertias = sorted((float(x) for x in args.inertia.split(",")), reverse=True)
+    checks = [args.q_max * k / 4 for k in (1, 2, 3, 4)]
+
+    results = []
+    for dq in dqs:
+        out = os.path.join(runs, f"static-dq{dq:g}.csv")
+        log = out + ".log"
+        if not os.path.exists(out):
+            print(f"static dq {dq:g} ...", file=sys.stderr, flush=True)
+            timed([QG, "static", args.state, "--q-max", f"{args.q_max:g}", "--dq", f"{dq:g}", "--out", out], log)
+        cpu, wall, rc = read_time(log)
+        summ = json.load(open(out[:-4] + ".json"))
+        results.append({"method": "static", "param": dq, "cpu": cpu, "wall": wall, "rc": rc,
+                        "curve": read_curve(out), "detail": summ})
+    ref = results[-1]["curve"]
+    eps_ref = [eps_at(ref, q) for q in checks]
+    e_top = eps_ref[-1]
+    for I in inertias:
+        out = os.path.join(runs, f"md-I{I:g}.csv")
+        log = out + ".log"
+        if not os.path.exists(out):
+            print(f"MD NCC I {I:g} ...", file=sys.stderr, flush=True)
+            timed([QG, "triax", args.state, "--ncc", "--inertia", f"{I:g}", "--zeta", f"{args.zeta:g}",
+                   "--strain-max", f"{1.3 * e_top:.6g}", "--record-strain", f"{e_top / 400:.4g}", "--out", out], log)
+        cpu, wall, rc = read_time(log)
+        summ = json.load(open(out[:-4] + ".summary.json"))
+        results.append({"method": "md_ncc", "param": I, "cpu": cpu, "wall": wall, "rc": rc,
+                        "curve": read_curve(out), "detail": summ})
+
+    table = []
+    for r in results:
+        errs = [abs(eps_at(r["curve"], q) - e) / e for q, e in zip(checks, eps_ref)]
+        err = max(errs) if all(math.isfinite(x) for x in errs) else math.nan
+        steps = r["detail"].get("steps", r["detail"].get("increments"))
+        extra = ""
+        if r["method"] == "static":
+            d = r["detail"]
+            extra = (f"{d.get('factorizations', '')} fact., {d.get('gmres_iterations', '')} GMRES, "
+                     f"{d.get('end', '')}")
+        table.append({"method": r["method"], "param": r["param"], "cpu_seconds": r["cpu"],
+                      "wall_seconds": r["wall"], "error": err, "steps": steps, "extra": extra})
+    with open(os.path.join(args.out, "speed_vs_error.csv"), "w") as f:
+        w = csv.DictWriter(f, fieldnames=list(table[0].keys()))
+        w.writeheader()
+        w.writerows(table)
+
+    print(f"state {args.state}; reference: static dq {dqs[-1]:g}, eps_a(q/P = {args.q_max:g}) = {e_top:.6g}")
+    print("| method | dq or I | CPU s | wall s | max rel. error of eps_a | increments / steps | notes |")
+    print("|---|---|---|---|---|---|---|")
+    for t in table:
+        ref_mark = " (reference)" if t["method"] == "static" and t["param"] == dqs[-1] else ""
+        print(f"| {t['method']} | {t['param']:g} | {t['cpu_seconds']:.2f} | {t['wall_seconds']:.2f} | "
+              f"{t['error']:.2e}{ref_mark} | {t['steps']} | {t['extra']} |")
+
+    # Issue 5's agreement criteria, static reference against the lowest-I MD run, up to q_max.
+    md = results[-1]
+    agreement = agreement_report(ref, md["curve"], args.q_max)
+    moduli = json.loads(subprocess.check_output([QG, "moduli", args.state, "--json", "--diagonal"],
+                                                env=dict(os.environ, OMP_NUM_THREADS="1")))
+    e_m = moduli["exact"]["E_m"]
+    slope = md["detail"]["initial_tangent_modulus"]
+    agreement.update({"md_inertia": md["param"], "E_m": e_m, "md_initial_slope": slope,
+                      "E_m_over_md_slope": e_m / slope, "reference_dq": dqs[-1],
+                      "reference_eps_a_at_q_max": e_top,
+                      "static_convergence": table[len(dqs) - 2]["error"]})
+    with open(os.path.join(args.out, "agreement.json"), "w") as f:
+        json.dump(agreement, f, indent=2)
+    print(f"agreement, static dq {dqs[-1]:g} against MD NCC I {md['param']:g}, q/P <= {args.q_max:g}: "
+          f"max |q/P diff| at equal eps_a {agreement['max_q_diff']:.4f}; "
+          f"max rel. eps_a diff at equal q (q/P >= 0.1) {agreement['max_rel_eps_a_diff']:.4f}; "
+          f"max rel. eps_v diff at equal q (q/P >= 0.1) {agreement['max_rel_eps_v_diff']:.4f}; "
+          f"E_m {e_m / 1e6:.2f} MPa, MD initial slope {slope / 1e6:.2f} MPa, ratio {e_m / slope:.4f}")
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for method, style, label in (("static", "o-", "static solver (dq)"), ("md_ncc", "s--", "MD NCC (I)")):
+        pts = [t for t in table if t["method"] == method and t["error"] > 0 and math.isfinite(t["error"])]
+        ax.loglog([t["cpu_seconds"] for t in pts], [t["error"] for t in pts], style, label=label)
+        for t in pts:
+            ax.annotate(f"{t['param']:g}", (t["cpu_seconds"], t["error"]), fontsize=7,
+                        xytext=(3, 3), textcoords="offset points")
+    ax.axhline(5e-3, color="grey", lw=0.8, ls=":")
+    ax.set_xlabel("CPU seconds (one thread)")
+    ax.set_ylabel(f"max relative error of eps_a at q/P <= {args.q_max:g}")
+    ax.set_title(os.path.basename(args.state), fontsize=9)
+    ax.legend()
+    fig.tight_layout()
+    png = os.path.join(args.out, "speed_vs_error.png")
+    fig.savefig(png + ".tmp.png", dpi=120)
+    os.replace(png + ".tmp.png", png)
+    print(f"figure {png}")
+
+
+if __name__ == "__main__":
+    main()

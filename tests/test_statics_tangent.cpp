@@ -1,0 +1,184 @@
+// The incremental solver's linear algebra: GMRES, the fixed-pattern tangent assembly (against the
+// sparse-product assembly that the finite-difference tests validate), and the Newton rate it gives
+// on a real packing (a wrong Jacobian term shows as linear convergence, as dKT/dh once did).
+// GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
+// AVX-512 headers where Eigen reduces dynamic-size vectors; the pragma must precede the includes.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/incremental.hpp"
+#include "quasigran/statics/stiffness.hpp"
+#include "quasigran/statics/tangent.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace qg;
+using namespace qg::statics;
+
+namespace {
+
+std::string state_path(const std::string& name) { return std::string(QG_DATA_DIR) + "/states/" + name; }
+
+// A network of a shipped packing with a third of its contacts sliding (ft at the Coulomb limit)
+// and a few open, so that every block kind is assembled.
+Network mixed_network() {
+  const State s = read_state(state_path("A-1-100000.state"));
+  NetworkSettings ns;
+  ns.strains = StrainDofs::Diagonal;
+  ns.all_sticking = false;
+  Network net = extract_network(s, ns);
+  for (std::size_t k = 0; k < net.contacts.size(); ++k) {
+    NetworkContact& c = net.contacts[k];
+    if (k % 3 == 1) {
+      c.status = ContactStatus::Sliding;
+      const Vec3 t = c.ft.norm() > 0 ? Vec3(c.ft.normalized()) : c.t1;
+      c.ft = net.material.mu * c.fn * t;
+    } else if (k % 97 == 5) {
+      c.status = ContactStatus::Open;
+    }
+  }
+  net.assign_rows();
+  return net;
+}
+
+double max_abs_diff(const SparseMatrix& a, const SparseMatrix& b) {
+  const SparseMatrix d = a - b;
+  double m = 0;
+  for (int k = 0; k < d.outerSize(); ++k)
+    for (SparseMatrix::InnerIterator it(d, k); it; ++it) m = std::max(m, std::abs(it.value()));
+  return m;
+}
+
+double max_abs(const SparseMatrix& a) {
+  double m = 0;
+  for (int k = 0; k < a.outerSize(); ++k)
+    for (SparseMatrix::InnerIterator it(a, k); it; ++it) m = std::max(m, std::abs(it.value()));
+  return m;
+}
+
+}  // namespace
+
+TEST(StaticsTangent, GmresSolvesANonsymmetricSystemToItsTolerance) {
+  // A convection-diffusion-like tridiagonal system, preconditioned by its diagonal.
+  const int n = 200;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i) {
+    A(i, i) = 4 + 0.01 * i;
+    if (i > 0) A(i, i - 1) = -1.5;
+    if (i + 1 < n) A(i, i + 1) = -0.5;
+  }
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) b[i] = u(rng);
+  const Eigen::VectorXd diag = A.diagonal();
+  auto apply_a = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd { return A * v; };
+  auto apply_m = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd { return v.cwiseQuotient(diag); };
+  for (int restart : {5, 60}) {  // with restarts and without
+    Eigen::VectorXd x;
+    const LinearSolveInfo info = gmres_solve(apply_a, apply_m, b, x, 1e-10, restart, 500);
+    ASSERT_TRUE(info.converged) << "restart " << restart;
+    EXPECT_LT((A * x - b).norm() / b.norm(), 1e-10);
+    EXPECT_LT((x - A.partialPivLu().solve(b)).norm() / x.norm(), 1e-8);
+    EXPECT_LT(info.iterations, restart == 60 ? 60 : 500);
+  }
+  // A budget too small is reported, not passed off as a solution.
+  Eigen::VectorXd x;
+  const LinearSolveInfo info = gmres_solve(apply_a, [](const Eigen::VectorXd& v) { return v; }, b, x, 1e-14, 3, 3);
+  EXPECT_FALSE(info.converged);
+  EXPECT_GT(info.relative_residual, 1e-14);
+}
+
+TEST(StaticsTangent, FixedPatternAssemblyEqualsTheSparseProductAssembly) {
+  const Network net = mixed_network();
+  ASSERT_GT(net.count(ContactStatus::Sliding), 100u);
+  ASSERT_GT(net.count(ContactStatus::Open), 5u);
+  const TangentAssembler assembler(net);
+  const Vec3 sigma(1.2e5, 1e5, 1e5);
+  SparseMatrix exact, approx;
+  assembler.assemble(net, {}, sigma, 0.0, -1, exact, approx);
+
+  StiffnessSettings ks;
+  ks.geometric = true;
+  SparseMatrix ref_exact = assemble_stiffness(net, ks).K;
+  ks.geometric = false;
+  ks.symmetric_sliding = true;
+  SparseMatrix ref_approx = assemble_stiffness(net, ks).K;
+  const DofLayout& d = net.dofs;
+  std::vector<Eigen::Triplet<double>> vol, vol_diag;
+  for (int k = 0; k < 3; ++k)
+    for (int l = 0; l < 3; ++l) {
+      vol.emplace_back(d.strain(k), d.strain(l), net.volume * sigma[k]);
+      if (k == l) vol_diag.emplace_back(d.strain(k), d.strain(l), net.volume * sigma[k]);
+    }
+  SparseMatrix V(d.size(), d.size()), Vd(d.size(), d.size());
+  V.setFromTriplets(vol.begin(), vol.end());
+  Vd.setFromTriplets(vol_diag.begin(), vol_diag.end());
+  ref_exact += V;
+  ref_approx += Vd;
+  const double scale = max_abs(ref_exact);
+  EXPECT_LT(max_abs_diff(exact, ref_exact) / scale, 1e-13);
+  EXPECT_LT(max_abs_diff(approx, ref_approx) / scale, 1e-13);
+  // approx is the symmetric part without the sliding coupling and K_geo.
+  EXPECT_LT(max_abs_diff(approx, SparseMatrix(approx.transpose())) / scale, 1e-15);
+  EXPECT_GT(max_abs_diff(exact, SparseMatrix(exact.transpose())) / scale, 1e-3);
+
+  // A prescribed strain gives an identity row and column, nothing else changes.
+  SparseMatrix fe, fa;
+  assembler.assemble(net, {}, sigma, 0.0, 0, fe, fa);
+  const int e0 = d.strain(0);
+  for (int col = 0; col < fe.outerSize(); ++col)
+    for (SparseMatrix::InnerIterator it(fe, col); it; ++it)
+      if (it.row() == e0 || it.col() == e0) {
+        EXPECT_EQ(it.value(), it.row() == it.col() ? 1.0 : 0.0);
+      }
+}
+
+TEST(StaticsTangent, TheSolverMatchesADirectSolveOfTheConsistentTangent) {
+  const Network net = mixed_network();
+  const TangentAssembler assembler(net);
+  SparseMatrix exact, approx;
+  assembler.assemble(net, {}, Vec3(1.1e5, 1e5, 1e5), 1e-10, -1, exact, approx);
+  const DofLayout& d = net.dofs;
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(d.size());
+  b[d.strain(0)] = 0.01 * net.volume * 1e5;  // a stress increment on axis 1
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(d.size());
+  TangentSolverSettings ts;
+  ts.tolerance = 1e-10;
+  ts.max_iterations = 400;
+  ts.restart = 200;
+  TangentSolver solver(assembler.pattern(), scale, ts);
+  Eigen::VectorXd x;
+  const LinearSolveInfo info = solver.solve(exact, approx, b, x);
+  ASSERT_TRUE(info.converged) << info.relative_residual;
+  EXPECT_TRUE(info.refactored);
+  EXPECT_EQ(solver.factorizations(), 1);
+  EXPECT_LT((exact * x - b).norm() / b.norm(), 1e-9);
+  // The strain response against a dense LU of the same matrix (the grain block's null modes aside).
+  const Eigen::VectorXd xd = Eigen::MatrixXd(exact).partialPivLu().solve(b);
+  EXPECT_NEAR(x[d.strain(0)], xd[d.strain(0)], 1e-7 * std::abs(xd[d.strain(0)]));
+  EXPECT_NEAR(x[d.strain(1)], xd[d.strain(1)], 1e-7 * std::abs(xd[d.strain(0)]));
+}
+
+// On A-1-100000 with friction, status changes and a predictor, Newton with the consistent
+// tangent gains about three digits per iteration: from the load step's 5e-2 to 1e-9 in at most
+// 6 iterations, with a single factorization reused for all increments at this small load.
+TEST(StaticsTangent, NewtonConvergesFastOnAPackingWithOneFactorization) {
+  const State s = read_state(state_path("A-1-100000.state"));
+  PathSettings set;
+  set.q_max = 0.2;
+  set.dq = 0.05;
+  const PathResult r = StaticPath(set).run(s);
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  ASSERT_EQ(r.records.size(), 5u);
+  for (std::size_t k = 1; k < r.records.size(); ++k) {
+    EXPECT_LE(r.records[k].iterations, 6) << "increment " << k;
+    EXPECT_EQ(r.records[k].halvings, 0);
+  }
+  EXPECT_GT(r.records.back().n_sliding, 50);
+  EXPECT_LE(r.factorizations, 2);
+  EXPECT_EQ(r.lu_solves, 0);
+  std::printf("q/P 0.2 in 4 increments: %d factorizations, %d GMRES iterations, %.2f s\n", r.factorizations,
+              r.gmres_iterations, r.seconds);
+}
