@@ -155,13 +155,19 @@ LinearSolveInfo TangentSolver::solve(const SparseMatrix& exact, const SparseMatr
     refactored = true;
   }
   LinearSolveInfo info = gmres(exact, b, x);
-  if (!refactored && (!info.converged || info.iterations > settings_.refactor_after)) {
-    // The factor is stale: refresh it and solve again.
+  // Stale when GMRES needs many more iterations than it did with this factor fresh. A fresh
+  // factor is not always fast (the sliding coupling is not in it): that count is the baseline, so
+  // that a refactorization that cannot help is not repeated at every solve.
+  const int slow = std::max(settings_.refactor_after, 2 * fresh_iterations_);
+  if (!refactored && (!info.converged || info.iterations > slow)) {
     if (!factorize(approx)) return {};
     const int before = info.iterations;
     info = gmres(exact, b, x);
     info.iterations += before;
     refactored = true;
+    fresh_iterations_ = info.iterations - before;
+  } else if (refactored) {
+    fresh_iterations_ = info.iterations;
   }
   info.refactored = refactored;
   return info;

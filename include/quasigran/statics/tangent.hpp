@@ -49,9 +49,11 @@ class TangentAssembler {
 
 struct TangentSolverSettings {
   double tolerance = 1e-4;       // GMRES: relative scaled residual of the linear system
-  int restart = 60;
-  int max_iterations = 120;
-  int refactor_after = 30;       // refresh the factor when GMRES needed more iterations than this
+  int restart = 100;
+  int max_iterations = 400;
+  // Refresh the factor when GMRES needed more than max(refactor_after, 2 x its count with the
+  // factor fresh) iterations. One factorization costs ~50-100 preconditioned iterations.
+  int refactor_after = 30;
 };
 
 struct LinearSolveInfo {
@@ -84,6 +86,7 @@ class TangentSolver {
   bool factored_ = false;
   int factorizations_ = 0, gmres_iterations_ = 0;
   double factor_seconds_ = 0, gmres_seconds_ = 0;
+  int fresh_iterations_ = 0;     // GMRES iterations of the first solve with the current factor
 };
 
 // Restarted GMRES with right preconditioning: solves A x = b for x (starting from 0), where
