@@ -127,7 +127,7 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
         const Vec3 s = tn > 0 ? Vec3(tt.trial / tn) : Vec3::Zero();
         dtrial = t.slip_ratio[k] * (dtrial - s * s.dot(dtrial));
       }
-      t.dft_dh[k] = dtrial;
+      if (!std::getenv("QG_NO_DFTDH")) t.dft_dh[k] = dtrial;
     }
     g.segment<3>(d.translation(c.aj)) += o.f;
     g.segment<3>(d.translation(c.ai)) -= o.f;
@@ -273,10 +273,15 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
     if (std::getenv("QG_DEBUG_NEWTON"))
       std::fprintf(stderr, "newton it %d: scaled %.3e -> %.3e, gmres %d (res %.2e%s), lambda %g\n", it, t.scaled,
                    next.scaled, li.iterations, li.relative_residual, li.refactored ? ", refactored" : "", lambda);
+    // Stalled below the acceptable level (linear convergence at a kink): accept.
+    if (next.scaled < set.stall_tolerance && next.scaled > 0.5 * t.scaled) {
+      t = std::move(next);
+      break;
+    }
     if (!(next.scaled < t.scaled)) break;  // no descent along an (inexact) Newton direction: halve the increment
     t = std::move(next);
   }
-  if (!res.converged && t.scaled < set.tolerance) res.converged = true;
+  if (!res.converged && t.scaled < set.stall_tolerance) res.converged = true;
   res.trial = std::move(t);
   return res;
 }

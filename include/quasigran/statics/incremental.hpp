@@ -38,6 +38,9 @@ struct PathSettings {
   std::vector<double> unload_at; // q/P turning points: unload to q = 0, then load again
   int max_increments = 100000;
   double tolerance = 1e-9;       // Newton: max scaled residual (force / a^2 P, torque / a^3 P, stress / P)
+  // Accepted when Newton stalls (no descent at a kink of the Coulomb projection: a contact exactly
+  // at |ft| = mu fn flipping between sticking and sliding): still 1e3 below SPEC's 1e-4.
+  double stall_tolerance = 1e-7;
   int max_iterations = 25;
   int max_halvings = 8;
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
