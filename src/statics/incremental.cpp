@@ -127,7 +127,7 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
         const Vec3 s = tn > 0 ? Vec3(tt.trial / tn) : Vec3::Zero();
         dtrial = t.slip_ratio[k] * (dtrial - s * s.dot(dtrial));
       }
-      if (!std::getenv("QG_NO_DFTDH")) t.dft_dh[k] = dtrial;
+      t.dft_dh[k] = dtrial;
     }
     g.segment<3>(d.translation(c.aj)) += o.f;
     g.segment<3>(d.translation(c.ai)) -= o.f;
