@@ -69,6 +69,13 @@ TEST(StaticsPath, FccFailsAtTheClosedFormLoadWithTwoThirdsOfContactsSliding) {
     const double ratio = 2 * (1 + kMu) * fa / ((1 - kMu) * fa + fb);
     EXPECT_NEAR(sigma(0, 0) / sigma(1, 1), ratio, 2e-3 * ratio);
     EXPECT_LT(fb, 0.05 * fa);  // the lateral family is almost unloaded at failure
+    // The failure is certified by Ipopt's rigid capacity of the network at the last state: the
+    // closed form again, and the path stopped at it (not a solver failure).
+    ASSERT_TRUE(r.capacity.checked);
+    EXPECT_EQ(r.capacity.status, "success");
+    EXPECT_NEAR(r.capacity.q_over_P, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
+    EXPECT_TRUE(r.capacity.at_capacity) << r.capacity.verdict << " at " << r.q_end << ", bound "
+                                        << r.capacity.upper_bound;
   }
 }
 

@@ -124,7 +124,14 @@ Command add_static_command(CLI::App& app) {
             set.max_increments = a->max_increments;
             set.stop_requested = &g_stop;
             const statics::PathResult r = statics::StaticPath(set).run(s);
-            const nlohmann::json j = statics::to_json(r, set);
+            nlohmann::json j = statics::to_json(r, set);
+            if (r.capacity.checked) {
+              j["rigid_capacity"] = {{"status", r.capacity.status}, {"q_over_P", r.capacity.q_over_P},
+                                     {"upper_bound", r.capacity.upper_bound}, {"verdict", r.capacity.verdict}};
+              std::printf("rigid-grain capacity of the network at q/P = %.6g (Ipopt, %s): q/P = %.6f (dual bound "
+                          "%.6f): %s\n", r.q_end, r.capacity.status.c_str(), r.capacity.q_over_P,
+                          r.capacity.upper_bound, r.capacity.verdict.c_str());
+            }
             if (!a->output.empty()) {
               statics::write_path_csv(r, a->output);
               std::string stem = a->output;

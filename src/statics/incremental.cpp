@@ -5,6 +5,7 @@
 
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
+#include "quasigran/statics/capacity.hpp"
 #include "quasigran/statics/condensation.hpp"
 #include "quasigran/statics/stiffness.hpp"
 #include "quasigran/statics/tangent.hpp"
@@ -355,6 +356,28 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
   return rec;
 }
 
+FailureCertificate certify_failure(const State& last, double P, double q_failed) {
+  FailureCertificate f;
+  CapacitySettings cs;
+  cs.pressure = P;
+  RigidCapacity cap(cs);
+  const CapacityResult& c = cap.solve(extract_network(last));
+  f.checked = true;
+  f.status = to_string(c.status);
+  f.q_over_P = c.q_over_p;
+  f.upper_bound = c.upper_bound;
+  if (c.status != CapacityResult::Status::Success) {
+    f.verdict = "capacity not certified: " + c.message;
+  } else if (q_failed >= c.upper_bound - 1e-3) {
+    f.at_capacity = true;
+    f.verdict = "at the rigid capacity of the network: the end of regime I";
+  } else {
+    f.verdict = "below the rigid capacity: an admissible force state exists there; the elastic network (or the "
+                "Newton solver) failed first";
+  }
+  return f;
+}
+
 }  // namespace
 
 PathResult StaticPath::run(const State& initial) const {
@@ -507,6 +530,8 @@ PathResult StaticPath::run(const State& initial) const {
     }
   }
   if (out.end == PathEnd::MaxIncrements) out.reason = "increment budget exhausted";
+  if (set.certify_failure && (out.end == PathEnd::NoEquilibrium || out.end == PathEnd::Singular))
+    out.capacity = certify_failure(b.state, P, q);
   out.q_end = q;
   out.final_state = b.state;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

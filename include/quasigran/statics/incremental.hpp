@@ -45,6 +45,7 @@ struct PathSettings {
   int max_halvings = 8;
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
+  bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
   const bool* stop_requested = nullptr;
 };
 
@@ -62,6 +63,18 @@ struct IncrementRecord {
 enum class PathEnd { ReachedQmax, NoEquilibrium, Singular, VerificationFailed, MaxIncrements, Stopped };
 const char* to_string(PathEnd e);
 
+// Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the
+// network at the last accepted state (capacity.hpp), which tells the network's failure from the
+// solver's up to O(1/kappa): no admissible force state exists above its dual bound.
+struct FailureCertificate {
+  bool checked = false;
+  std::string status;            // the capacity solver's status
+  double q_over_P = 0;           // verified capacity (primal lower bound)
+  double upper_bound = 0;        // dual bound
+  bool at_capacity = false;      // the path failed within 1e-3 of the bound
+  std::string verdict;
+};
+
 struct PathResult {
   std::vector<IncrementRecord> records;  // records[0]: the initial state
   PathEnd end = PathEnd::MaxIncrements;
@@ -75,6 +88,7 @@ struct PathResult {
   double setup_seconds = 0;      // pattern, slots and symbolic analysis (once per path)
   int active_grains = 0, contacts = 0;
   State final_state;
+  FailureCertificate capacity;    // filled when the path failed and settings.certify_failure
 };
 
 class StaticPath {
