@@ -96,7 +96,10 @@ def main():
     ap.add_argument("--dq", default="0.4,0.2,0.1,0.05,0.025,0.0125")
     ap.add_argument("--inertia", default="1e-3,3e-4,1e-4,3e-5,1e-5")
     ap.add_argument("--zeta", type=float, default=0.7)
+    ap.add_argument("--quasigran", default=QG, help="the binary (a copy keeps a long study safe from rebuilds)")
     args = ap.parse_args()
+    global QG
+    QG = args.quasigran
     runs = os.path.join(args.out, "runs")
     os.makedirs(runs, exist_ok=True)
     dqs = sorted((float(x) for x in args.dq.split(",")), reverse=True)

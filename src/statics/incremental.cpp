@@ -246,7 +246,10 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
                           ws.approx);
     ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
     Eigen::VectorXd step;
-    const LinearSolveInfo li = ws.solver.solve(ws.exact, ws.approx, t.R, step);
+    // Forcing term (inexact Newton): loose while the residual is large (the statuses still change,
+    // an accurate solve of a tangent about to change is wasted), 1e-4 near the solution.
+    const double forcing = t.scaled > 1e-2 ? 1e-1 : (t.scaled > 1e-3 ? 1e-2 : 1e-4);
+    const LinearSolveInfo li = ws.solver.solve(ws.exact, ws.approx, t.R, step, forcing);
     if (!li.converged || !step.allFinite()) {
       ++ws.lu_solves;
       if (!lu_solve(ws.exact, t.R, step)) {

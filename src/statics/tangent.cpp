@@ -131,7 +131,8 @@ bool TangentSolver::factorize(const SparseMatrix& approx) {
   return factored_;
 }
 
-LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                                     double tolerance) {
   const auto t0 = std::chrono::steady_clock::now();
   // Scaled system (D A M^-1 D^-1) y = D b, x = M^-1 D^-1 y: GMRES minimises the scaled residual.
   const Eigen::VectorXd inv = scale_.cwiseInverse();
@@ -140,7 +141,7 @@ LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::Vec
     return llt_->solve(inv.cwiseProduct(v));
   };
   // apply_m maps scaled residuals to unknowns and apply_a unknowns to scaled residuals.
-  LinearSolveInfo info = gmres_solve(apply_a, apply_m, scale_.cwiseProduct(b), x, settings_.tolerance,
+  LinearSolveInfo info = gmres_solve(apply_a, apply_m, scale_.cwiseProduct(b), x, tolerance,
                                      settings_.restart, settings_.max_iterations);
   gmres_iterations_ += info.iterations;
   gmres_seconds_ += since(t0);
@@ -148,13 +149,14 @@ LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::Vec
 }
 
 LinearSolveInfo TangentSolver::solve(const SparseMatrix& exact, const SparseMatrix& approx,
-                                     const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+                                     const Eigen::VectorXd& b, Eigen::VectorXd& x, double tolerance) {
+  const double tol = tolerance > 0 ? tolerance : settings_.tolerance;
   bool refactored = false;
   if (!factored_) {
     if (!factorize(approx)) return {};
     refactored = true;
   }
-  LinearSolveInfo info = gmres(exact, b, x);
+  LinearSolveInfo info = gmres(exact, b, x, tol);
   // Stale when GMRES needs many more iterations than it did with this factor fresh. A fresh
   // factor is not always fast (the sliding coupling is not in it): that count is the baseline, so
   // that a refactorization that cannot help is not repeated at every solve.
@@ -162,7 +164,7 @@ LinearSolveInfo TangentSolver::solve(const SparseMatrix& exact, const SparseMatr
   if (!refactored && (!info.converged || info.iterations > slow)) {
     if (!factorize(approx)) return {};
     const int before = info.iterations;
-    info = gmres(exact, b, x);
+    info = gmres(exact, b, x, tol);
     info.iterations += before;
     refactored = true;
     fresh_iterations_ = info.iterations - before;

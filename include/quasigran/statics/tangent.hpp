@@ -70,15 +70,16 @@ class TangentSolver {
   bool factorize(const SparseMatrix& approx);
   bool has_factor() const { return factored_; }
   // Solves exact x = b; refactors from approx when the stale factor makes GMRES slow or fail.
+  // tolerance: GMRES's relative tolerance for this solve (<= 0: the settings').
   LinearSolveInfo solve(const SparseMatrix& exact, const SparseMatrix& approx, const Eigen::VectorXd& b,
-                        Eigen::VectorXd& x);
+                        Eigen::VectorXd& x, double tolerance = 0);
   int factorizations() const { return factorizations_; }
   int gmres_iterations() const { return gmres_iterations_; }
   double factor_seconds() const { return factor_seconds_; }
   double gmres_seconds() const { return gmres_seconds_; }
 
  private:
-  LinearSolveInfo gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  LinearSolveInfo gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x, double tolerance);
 
   std::unique_ptr<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>> llt_;
   Eigen::VectorXd scale_;        // row scaling D
