@@ -86,7 +86,7 @@ Command add_moduli_command(CLI::App& app) {
 
 Command add_static_command(CLI::App& app) {
   struct Args {
-    std::string input, output, path = "triaxial", control = "stress";
+    std::string input, output, state_out, path = "triaxial", control = "stress";
     double q_max = 1.0, dq = 0, deps = 1e-5;
     int increments = 0;
     std::vector<double> unload_at;
@@ -109,6 +109,7 @@ Command add_static_command(CLI::App& app) {
   cmd->add_option("--tolerance", a->tolerance, "Newton tolerance on the scaled residual")->check(CLI::Range(1e-14, 1e-4));
   cmd->add_option("--max-increments", a->max_increments, "increment budget")->check(CLI::PositiveNumber);
   cmd->add_option("--out", a->output, "CSV of the path (a .json summary is written beside it)");
+  cmd->add_option("--state-out", a->state_out, "write the state of the last accepted increment here");
   return {cmd, [a] {
             if (a->dq > 0 && a->increments > 0) throw Error("static: give --dq or --increments, not both");
             const State s = read_state(a->input);
@@ -138,6 +139,7 @@ Command add_static_command(CLI::App& app) {
               if (stem.size() > 4 && stem.substr(stem.size() - 4) == ".csv") stem.resize(stem.size() - 4);
               write_file_atomic(stem + ".json", [&](std::ostream& o) { o << j.dump(2) << '\n'; });
             }
+            if (!a->state_out.empty()) write_state(r.final_state, a->state_out);
             std::printf("%s: %s\n", statics::to_string(r.end), r.reason.c_str());
             std::printf("increments %zu, q/P %.6g, eps_a %.6g, eps_v %.6g, sliding %d, open %d, max residual %.3g, %.2f s\n",
                         r.records.size() - 1, r.q_end, r.records.back().eps_a, r.records.back().eps_v,
