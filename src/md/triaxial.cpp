@@ -28,6 +28,22 @@ double voigt_axis_modulus(const State& s, int a) {
   return sum / s.cell.volume();
 }
 
+// The part of the MD stress (engine.stress(): the total pair forces) that a State does not hold:
+// (1/V) sum over touching pairs of (f - fn_el n - ft) (x) r, the viscous normal forces (with the
+// clipping of the total normal force at zero).
+Mat3 viscous_stress(const Engine& engine, const State& s) {
+  const PairList& p = engine.pairs();
+  Mat3 sum = Mat3::Zero();
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    if (!p.is_touching(k)) continue;
+    const Vec3 n(p.n[0][k], p.n[1][k], p.n[2][k]), ft(p.ft[0][k], p.ft[1][k], p.ft[2][k]),
+        f(p.f[0][k], p.f[1][k], p.f[2][k]);
+    const Vec3 r = s.cell.min_image(s.grains.x[p.j[k]] - s.grains.x[p.i[k]]);
+    sum += (f - p.fn_el[k] * n - ft) * r.transpose();
+  }
+  return sum / s.cell.volume();
+}
+
 // Where the loading goes next: direction +1 shortens axis 1.
 struct Branches {
   std::vector<double> reverse_at;
@@ -61,6 +77,13 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
       throw Error("triax: --reverse-at points must alternate (down, up, down...): " + std::to_string(e));
     if (k % 2 == 0 && e >= o.strain_max) throw Error("triax: a load reversal beyond --strain-max");
   }
+  if (!(o.snapshot_every >= 0) || !std::isfinite(o.snapshot_every))
+    throw Error("triax: the snapshot strain interval must be positive");
+  for (std::size_t k = 0; k < o.snapshot_at.size(); ++k) {
+    const double e = o.snapshot_at[k];
+    if (!(e > 0 && e < o.strain_max)) throw Error("triax: snapshot strain out of (0, strain max): " + std::to_string(e));
+    if (k > 0 && !(e > o.snapshot_at[k - 1])) throw Error("triax: snapshot strains must increase");
+  }
   const double P = o.pressure > 0 ? o.pressure : contact_stress(state).trace() / 3;
   if (!(P > 0)) throw Error("triax: the state carries no pressure (give --pressure)");
 
@@ -88,6 +111,11 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
   double eps_branch_start = 0, eps_last = 0, t_last = state.time;
   double u[3] = {0, 0, 0};
   const long first_step = engine.steps();
+  // Snapshots along the path: strain travelled, next multiple of snapshot_every, next snapshot_at.
+  double travelled = 0, eps_prev = 0;
+  double next_every = o.snapshot_every;
+  std::size_t next_at = 0;
+  int path_snapshots = 0;
 
   const auto strain_a = [&] { return (L_start[0] - state.cell.L[0]) / L_start[0]; };
   const auto add_row = [&] {
@@ -137,7 +165,27 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
       if (out.rows.back().time != state.time) add_row();
       out.rows.back().branch = br.index;  // the reversal point starts the new branch
       eps_branch_start = eps;
+      // The snapshot keeps the control of the step that led to it (the rate flips after).
+      if (o.snapshot_at_reversals && o.on_snapshot)
+        o.on_snapshot(state, {true, br.index, engine.steps() - first_step, out.rows.size() - 1, viscous_stress(engine, state)},
+                      out.rows.back());
       engine.set_axis(0, {AxisMode::StrainRate, br.direction * rate});
+    }
+    travelled += std::abs(eps - eps_prev);
+    eps_prev = eps;
+    bool due = false;
+    if (o.snapshot_every > 0 && travelled >= next_every) {
+      due = true;
+      while (next_every <= travelled) next_every += o.snapshot_every;
+    }
+    if (br.index == 0 && next_at < o.snapshot_at.size() && eps >= o.snapshot_at[next_at]) {
+      due = true;
+      while (next_at < o.snapshot_at.size() && eps >= o.snapshot_at[next_at]) ++next_at;
+    }
+    if (due && o.on_snapshot) {
+      if (out.rows.back().time != state.time) add_row();
+      o.on_snapshot(state, {false, ++path_snapshots, engine.steps() - first_step, out.rows.size() - 1, viscous_stress(engine, state)},
+                    out.rows.back());
     }
     const double q = s(0, 0) - 0.5 * (s(1, 1) + s(2, 2));
     if (br.direction > 0 && eps >= o.strain_max) out.end_reason = "strain_max";
@@ -163,6 +211,33 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
   out.dt = engine.dt();
   out.contacts_created = static_cast<std::size_t>(engine.contacts_created());
   out.wall_seconds = std::chrono::duration<double>(clock::now() - start).count();
+  return out;
+}
+
+RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps, Settings settings,
+                                        double force_tol) {
+  if (!(pressure > 0)) throw Error("relax: the lateral stress must be positive");
+  RelaxResult out;
+  out.state = snapshot;
+  State& s = out.state;
+  s.control.axis[0] = {AxisMode::StrainRate, 0.0};
+  for (int ax = 1; ax < 3; ++ax) s.control.axis[ax] = {AxisMode::Stress, pressure};
+  settings.pressure_scale = pressure;
+  Engine engine(s, settings);
+  constexpr long kCheck = 50;
+  while (true) {
+    out.report = engine.equilibrium();
+    const auto& r = out.report;
+    if (r.force < force_tol && r.torque < force_tol && r.stress < r.stress_tol) {
+      out.converged = true;
+      break;
+    }
+    if (out.steps >= max_steps) break;
+    const long n = std::min(kCheck, max_steps - out.steps);
+    engine.run(n);
+    out.steps += n;
+  }
+  engine.write_back();
   return out;
 }
 

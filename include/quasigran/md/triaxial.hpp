@@ -14,10 +14,27 @@
 #include "quasigran/md/engine.hpp"
 
 #include <nlohmann/json.hpp>
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace qg::md {
+
+struct TriaxialRow;
+
+// A snapshot of the running test: the State exactly as the MD has it at the end of one step
+// (contacts with their history and sliding flags written back, velocities, cell, control, time),
+// handed to TriaxialOptions::on_snapshot. The run goes on unperturbed.
+struct TriaxialSnapshot {
+  bool reversal = false;    // taken at a load reversal (else a point along the path)
+  int index = 0;            // 1, 2, ...: the reversal number, or the path snapshot number
+  long step = 0;            // MD steps since the start of the test
+  std::size_t row = 0;      // the CSV row taken at the same instant (same strains, time)
+  // The row's stress is the MD one, from the total pair forces; a State holds the elastic forces
+  // only: contact_stress + kinetic_stress of the snapshot + viscous_stress = the row's stress.
+  // viscous_stress is the viscous normal forces' part (zeta > 0; it grows with the strain rate).
+  Mat3 viscous_stress = Mat3::Zero();
+};
 
 struct TriaxialOptions {
   double inertia = 1e-3;            // I = eps_dot_1 sqrt(m / (a P))
@@ -27,6 +44,15 @@ struct TriaxialOptions {
   double record_strain = 0;         // axial strain between CSV rows; 0: min(1e-5, strain_max / 1000)
   double control_bandwidth = 5;     // lateral PI bandwidth, in units of 1/tau (stable to 10 and beyond)
   long max_steps = 2'000'000'000;
+  // Snapshots (see TriaxialSnapshot): at every reversal point (the step where eps_a passes it,
+  // before the rate flips); every `snapshot_every` of axial strain travelled (sum of |d eps_a|,
+  // so reversals included); and where eps_a first passes each of `snapshot_at` (first loading
+  // branch, increasing values in (0, strain_max)). Each adds a CSV row at that step if there
+  // was none.
+  bool snapshot_at_reversals = false;
+  double snapshot_every = 0;        // 0: none
+  std::vector<double> snapshot_at;
+  std::function<void(const State&, const TriaxialSnapshot&, const TriaxialRow&)> on_snapshot;
   double progress_seconds = 5;      // <= 0: silent
   const bool* stop_requested = nullptr;
 };
@@ -50,6 +76,20 @@ struct TriaxialResult {
 
 // Runs the test on `state` in place (state.contacts holds the final contacts on return).
 TriaxialResult run_triaxial(State& state, const TriaxialOptions& options, Settings settings = {});
+
+// A snapshot brought to rest for the static solver (moduli, static paths), which needs grains in
+// equilibrium: a copy of `snapshot` run with axis 1 frozen (zero strain rate) and axes 2 and 3
+// held at `pressure` by the engine's stress control, until every grain's net force and torque
+// are below `force_tol` (in a^2 P, a^3 P) and the lateral stresses within 1e-4 P of `pressure`
+// (the SPEC §3 criteria without the kinetic one), or `max_steps`. The snapshot is not touched.
+struct RelaxResult {
+  State state;
+  bool converged = false;
+  long steps = 0;
+  EquilibriumReport report;     // at the end
+};
+RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps,
+                                        Settings settings = {}, double force_tol = 0.5e-4);
 
 // Least-squares slope of q against eps_a from the start of `branch` over |q - q_0| <= window * P:
 // the tangent modulus at the start of a branch (the initial Young modulus for branch 0).

@@ -1,0 +1,130 @@
+#!/usr/bin/python3
+"""Force indeterminacy along an MD triaxial path (issue 6; docs/indeterminacy.md, "Along a
+triaxial path"). One command:
+
+    scripts/indeterminacy_path.py [--states DIR] [--out DIR] [--samples A-1-100000,C-1-100000]
+
+For each sample: `quasigran triax` (I = 1e-4, zeta 0.7, to eps_a = 0.0201) saving its states at
+the strains of --save-at, then `quasigran indeterminacy STATE --json` on the initial state and on
+every saved one, with the state's own sliding flags (sliding contacts counted as constraints: one
+force unknown each). Writes OUT/indeterminacy_path.csv and OUT/indeterminacy_path.png (h/DOF and
+q/P against eps_a). Finished steps are kept (delete OUT/SAMPLE to redo one). Single-threaded:
+OMP_NUM_THREADS=1 unless set. Wall time at N = 4000 on one core: ~13 min of MD and ~10 to 20 min
+of SuiteSparseQR per sample."""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SAVE_AT = "1e-5,3e-5,1e-4,2e-4,5e-4,1e-3,2e-3,3e-3,5e-3,7e-3,1e-2,1.5e-2,2e-2"
+
+ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("--quasigran", default=os.path.join(ROOT, "build", "bin", "quasigran"))
+ap.add_argument("--states", default="/work/main/results/states-4000", help="directory of the prepared states")
+ap.add_argument("--out", default=os.path.join(ROOT, "results", "indeterminacy-path"))
+ap.add_argument("--samples", default="A-1-100000,C-1-100000")
+ap.add_argument("--inertia", default="1e-4")
+ap.add_argument("--zeta", default="0.7")
+ap.add_argument("--strain-max", default="0.0201")
+ap.add_argument("--save-at", default=SAVE_AT, help="axial strains where states are saved")
+ap.add_argument("--plot-only", action="store_true", help="only rebuild the CSV and PNG from what is there")
+args = ap.parse_args()
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def run(cmd, **kw):
+    print("+", " ".join(cmd), file=sys.stderr, flush=True)
+    subprocess.run(cmd, check=True, **kw)
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def indeterminacy(state, out_json):
+    if not os.path.exists(out_json):
+        if args.plot_only:
+            return None
+        tmp = out_json + ".tmp"
+        with open(tmp, "w") as f:
+            run([args.quasigran, "indeterminacy", state, "--json"], stdout=f)
+        os.replace(tmp, out_json)
+    return json.load(open(out_json))
+
+
+rows = []
+for sample in args.samples.split(","):
+    d = os.path.join(args.out, sample)
+    os.makedirs(d, exist_ok=True)
+    state0 = os.path.join(args.states, sample + ".state")
+    summary = os.path.join(d, "triax.summary.json")
+    if not os.path.exists(summary) and not args.plot_only:
+        run([args.quasigran, "triax", state0, "--inertia", args.inertia, "--zeta", args.zeta,
+             "--strain-max", args.strain_max, "--out", os.path.join(d, "triax.csv"),
+             "--save-states-at", args.save_at, "--save-states-prefix", os.path.join(d, "path")])
+    if not os.path.exists(os.path.join(d, "triax.csv")):
+        continue
+    first = read_csv(os.path.join(d, "triax.csv"))[0]
+    points = [("initial", state0, first)]
+    index = os.path.join(d, "path.index.csv")
+    if os.path.exists(index):
+        points += [(r["file"], os.path.join(d, r["file"]), r) for r in read_csv(index)]
+    for name, state, r in points:
+        j = indeterminacy(state, os.path.join(d, os.path.basename(state).replace(".state", ".indet.json")))
+        if j is None:
+            continue
+        c = j["contacts"]
+        rows.append({
+            "sample": sample, "state": name, "eps_a": float(r["eps_a"]), "q_over_P": float(r["q_over_P"]),
+            "eps_v": float(r["eps_v"]), "z": float(r["z"]), "z_star": float(r["z_star"]),
+            "N_star": j["active_grains"], "sticking": c["sticking"], "n_sliding": c["sliding"],
+            "sliding_fraction": c["sliding"] / max(1, c["sticking"] + c["sliding"]),
+            "unknowns": j["unknowns"], "dofs": j["dofs"], "rank": j["rank"], "h": j["h"],
+            "h_over_N_star": j["h_per_grain"], "h_over_DOF": j["h_per_dof"], "k": j["k"],
+            "k_nontrivial": j["nontrivial_mechanisms"], "spqr_seconds": j["seconds"]})
+
+if not rows:
+    sys.exit("indeterminacy_path: nothing to tabulate yet")
+out_csv = os.path.join(args.out, "indeterminacy_path.csv")
+with open(out_csv, "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=list(rows[0]))
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+print(f"wrote {out_csv}", file=sys.stderr)
+for r in rows:
+    print(f"{r['sample']:12s} eps_a {r['eps_a']:.3e}  q/P {r['q_over_P']:.3f}  z* {r['z_star']:.3f}  "
+          f"sliding {r['n_sliding']:5d}  h {r['h']:6d}  h/N* {r['h_over_N_star']:.3f}  h/DOF {r['h_over_DOF']:.4f}  "
+          f"k {r['k']}")
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+floor = 3e-6  # where the initial states (eps_a = 0) are drawn on the log axis
+for sample, style in zip(sorted({r["sample"] for r in rows}), ["o-", "s--", "^-.", "v:"]):
+    rs = sorted((r for r in rows if r["sample"] == sample), key=lambda r: r["eps_a"])
+    e = [max(r["eps_a"], floor) for r in rs]
+    ax1.plot(e, [r["h_over_DOF"] for r in rs], style, label=sample)
+    ax2.plot(e, [r["q_over_P"] for r in rs], style, label=sample)
+ax1.axhline(0.1, color="grey", lw=0.8, ls=":")
+ax1.text(floor * 1.2, 0.105, "10% (the paper)", color="grey", fontsize=8)
+ax1.set_ylabel("h / DOF (sliding contacts: 1 unknown)")
+ax1.set_ylim(bottom=0)
+ax2.set_ylabel("q / P")
+ax2.set_xlabel(f"eps_a (initial state drawn at {floor:g})")
+ax2.set_xscale("log")
+for ax in (ax1, ax2):
+    ax.grid(alpha=0.3)
+    ax.legend()
+ax1.set_title(f"Force indeterminacy along MD triaxial paths (N = 4000, I = {args.inertia})")
+fig.tight_layout()
+out_png = os.path.join(args.out, "indeterminacy_path.png")
+fig.savefig(out_png, dpi=110)
+print(f"wrote {out_png}", file=sys.stderr)
