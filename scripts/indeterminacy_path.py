@@ -17,6 +17,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SAVE_AT = "1e-5,3e-5,1e-4,2e-4,5e-4,1e-3,2e-3,3e-3,5e-3,7e-3,1e-2,1.5e-2,2e-2"
@@ -31,7 +32,11 @@ ap.add_argument("--zeta", default="0.7")
 ap.add_argument("--strain-max", default="0.0201")
 ap.add_argument("--save-at", default=SAVE_AT, help="axial strains where states are saved")
 ap.add_argument("--plot-only", action="store_true", help="only rebuild the CSV and PNG from what is there")
+ap.add_argument("--stop-after", type=float, default=0,
+                help="start no new indeterminacy run after this many wall seconds (0: no limit); states are "
+                     "taken coarse to fine (ends first, then bisecting), alternating between the samples")
 args = ap.parse_args()
+T0 = time.time()
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
@@ -45,9 +50,25 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+def coarse_to_fine(n):
+    """0, n-1, then the midpoints of the gaps, recursively: any prefix is spread over the path."""
+    if n <= 2:
+        return list(range(n))
+    order, gaps = [0, n - 1], [(0, n - 1)]
+    while gaps:
+        nxt = []
+        for a, b in gaps:
+            if b - a > 1:
+                m = (a + b) // 2
+                order.append(m)
+                nxt += [(a, m), (m, b)]
+        gaps = nxt
+    return order
+
+
 def indeterminacy(state, out_json):
     if not os.path.exists(out_json):
-        if args.plot_only:
+        if args.plot_only or (args.stop_after > 0 and time.time() - T0 > args.stop_after):
             return None
         tmp = out_json + ".tmp"
         with open(tmp, "w") as f:
@@ -56,7 +77,7 @@ def indeterminacy(state, out_json):
     return json.load(open(out_json))
 
 
-rows = []
+rows, todo = [], []
 for sample in args.samples.split(","):
     d = os.path.join(args.out, sample)
     os.makedirs(d, exist_ok=True)
@@ -73,7 +94,11 @@ for sample in args.samples.split(","):
     index = os.path.join(d, "path.index.csv")
     if os.path.exists(index):
         points += [(r["file"], os.path.join(d, r["file"]), r) for r in read_csv(index)]
-    for name, state, r in points:
+    todo.append([(sample, d) + points[k] for k in coarse_to_fine(len(points))])
+
+# Alternate between the samples, each coarse to fine.
+queue = [p for group in zip(*[t + [None] * (max(map(len, todo)) - len(t)) for t in todo]) for p in group if p]
+for sample, d, name, state, r in queue:
         j = indeterminacy(state, os.path.join(d, os.path.basename(state).replace(".state", ".indet.json")))
         if j is None:
             continue
@@ -87,6 +112,7 @@ for sample in args.samples.split(","):
             "h_over_N_star": j["h_per_grain"], "h_over_DOF": j["h_per_dof"], "k": j["k"],
             "k_nontrivial": j["nontrivial_mechanisms"], "spqr_seconds": j["seconds"]})
 
+rows.sort(key=lambda r: (r["sample"], r["eps_a"]))
 if not rows:
     sys.exit("indeterminacy_path: nothing to tabulate yet")
 out_csv = os.path.join(args.out, "indeterminacy_path.csv")

@@ -268,14 +268,92 @@ def reversal_section(title, study, describe):
     out.extend(["", figure(study, "q_over_P-vs-eps_a.png"), ""])
 
 
+def reversal_moduli(r):
+    """E_m of the state at the reversal: `triax --state-at-reversal PREFIX --relax-saved-states N`
+    writes PREFIX-1.state (the MD snapshot) and PREFIX-1.relaxed.state (a copy relaxed at fixed
+    axial strain), listed in PREFIX.index.csv; `moduli PREFIX-1.relaxed.state --json` gives E_m."""
+    base = os.path.join(RES, "reversal-c", "runs", r["name"] + "-reversal")
+    mj = base + "-1.relaxed.moduli.json"
+    if not (os.path.exists(base + ".index.csv") and os.path.exists(mj)):
+        return None
+    with open(base + ".index.csv") as f:
+        row = next(csv.DictReader(f))
+    m = json.load(open(mj))
+    return {"E_m": m["exact"]["E_m"], "E_voigt": m["voigt"]["E_m"], "index": row, "moduli": m}
+
+
+def secant_interval(r, E, start=0.01):
+    """Regime I after the reversal, against a modulus E: the largest drop of q from the reversal
+    point over which the secant (q_rev - q) / (eps_rev - eps) stays within 5% of E, rows with a drop
+    below start * P (the inertial start-up, as for the tangent) left out. Also the secant at the
+    end of that interval and the first secant outside it."""
+    d = r["d"]
+    b = d["branch"]
+    k0 = b.index(1)
+    P = r["summary"]["pressure"]
+    e0, q0 = d["eps_a"][k0], d["q_over_P"][k0]
+    last, out_at = 0.0, None
+    for k in range(k0 + 1, len(b)):
+        de, dq = e0 - d["eps_a"][k], q0 - d["q_over_P"][k]
+        if de <= 0 or dq < start:
+            continue
+        sec = dq * P / de
+        if abs(sec / E - 1) > 0.05:
+            out_at = (dq, sec)
+            break
+        last = dq
+    return last, out_at
+
+
 def describe_c(r, slope, lin, e_end, e_rev):
     e_init = r["summary"]["initial_tangent_modulus"]
-    return [f"Seed {r['seed']}: reversal at eps_a = {e_rev:.4g}; initial unloading slope {slope / 1e6:.4g} MPa "
-            f"(initial loading tangent {e_init / 1e6:.4g} MPa); the unloading stays linear within 5% over "
-            f"a drop of q = **{lin:.3g} P**.",
-            f"Verdict: {'reproduced' if lin >= 0.2 else 'NOT reproduced'} (paper: a regime I interval of ~0.2 P or more). "
-            "The comparison of the unloading slope with E_m of the loaded state needs the static solver's "
-            "`moduli` on the state at the reversal point (issue 5)."]
+    P = r["summary"]["pressure"]
+    d = r["d"]
+    q_rev = d["q_over_P"][d["branch"].index(1)]
+    lines = [f"Seed {r['seed']}: reversal at eps_a = {e_rev:.4g} (q/P = {q_rev:.3f}); initial unloading slope "
+             f"{slope / 1e6:.4g} MPa (the summary's `reversals[0].tangent_modulus`: least squares over a q drop of "
+             f"0.01 P to 0.05 P; initial loading tangent {e_init / 1e6:.4g} MPa); the unloading stays linear within "
+             f"5% of that slope over a drop of q = {lin:.3g} P."]
+    m = reversal_moduli(r)
+    if not m:
+        return lines + [f"Verdict: {'reproduced' if lin >= 0.2 else 'NOT reproduced'} (paper: a regime I interval of "
+                        "~0.2 P or more). E_m of the loaded state: the state at the reversal was not saved "
+                        "(`triax --state-at-reversal`)."]
+    E = m["E_m"]
+    ix = m["index"]
+    q_relaxed = float(ix["relaxed_q_over_P"])
+    sec_I, out_at = secant_interval(r, E)
+    recovered = e_rev - e_end
+    elastic = q_rev * P / E
+    lines += [
+        "",
+        f"The state at the reversal (`{ix['file']}`, the MD snapshot) has a largest net force of "
+        f"{float(ix['max_force']):.2g} a^2 P on a grain (torque {float(ix['max_torque']):.2g} a^3 P): not in equilibrium "
+        "at the 1e-4 tolerance `moduli` demands. Its copy relaxed at fixed axial strain, lateral stresses at P "
+        f"({ix['relax_steps']} MD steps, to {float(ix['relaxed_max_force']):.2g} a^2 P), has q/P = {q_relaxed:.4f} "
+        f"(snapshot {float(ix['q_over_P']):.4f}), {ix['relaxed_contacts']} contacts (snapshot {ix['contacts']}), "
+        f"{ix['relaxed_sliding']} sliding (snapshot {ix['sliding']}). `quasigran moduli` on it: "
+        f"**E_m = {E / 1e6:.4g} MPa** (affine bound {m['E_voigt'] / 1e6:.4g} MPa; {m['moduli']['active_grains']} active grains, "
+        f"{m['moduli']['contacts']} contacts).",
+        "",
+        f"| | MPa | / E_m |",
+        "|---|---|---|",
+        f"| E_m of the loaded state (static solver) | {E / 1e6:.4g} | 1 |",
+        f"| MD initial unloading slope (q drop 0.01 P to 0.05 P) | {slope / 1e6:.4g} | {slope / E:.3f} |",
+        f"| MD initial loading tangent (same window, branch 0) | {e_init / 1e6:.4g} | {e_init / E:.3f} |",
+        "",
+        f"Regime I after the reversal, measured against E_m: the secant unloading modulus "
+        f"(q_rev - q)/(eps_rev - eps) stays within 5% of E_m for a q drop from 0.01 P up to **{sec_I:.3g} P**"
+        + (f" (it is {out_at[1] / 1e6:.4g} MPa, {out_at[1] / E:.3f} E_m, at a drop of {out_at[0]:.3g} P)." if out_at else ".")
+        + f" At q = 0 (eps_a = {e_end:.4g}) the unloading has recovered {recovered:.4g} of strain, against "
+        f"q_rev/E_m = {elastic:.4g} for a purely elastic unloading: the residual strain is {e_end:.4g}, and "
+        f"{(recovered - elastic) / recovered:.1%} of the recovered strain is not elastic.",
+        "",
+        f"Verdict: initial unloading slope = E_m: **{'reproduced' if abs(slope / E - 1) <= 0.05 else 'NOT reproduced'}** "
+        f"(the MD slope is {slope / E - 1:+.1%} from E_m; 5% tolerance). Regime I interval of ~0.2 P or more: "
+        f"**{'reproduced' if sec_I >= 0.2 else 'NOT reproduced'}** ({sec_I:.3g} P within 5% of E_m).",
+    ]
+    return lines
 
 
 def describe_a(r, slope, lin, e_end, e_rev):
