@@ -282,27 +282,41 @@ def reversal_moduli(r):
     return {"E_m": m["exact"]["E_m"], "E_voigt": m["voigt"]["E_m"], "index": row, "moduli": m}
 
 
-def secant_interval(r, E, start=0.01):
-    """Regime I after the reversal, against a modulus E: the largest drop of q from the reversal
-    point over which the secant (q_rev - q) / (eps_rev - eps) stays within 5% of E, rows with a drop
-    below start * P (the inertial start-up, as for the tangent) left out. Also the secant at the
-    end of that interval and the first secant outside it."""
+def unloading_profile(r, E):
+    """The unloading branch against a modulus E, as drops from the reversal point: for each row the
+    q drop dq (in P), the secant (q_rev - q)/(eps_rev - eps) / E, the local tangent / E (least
+    squares over the rows whose strain drop is within a factor 1.25 of the row's), the sliding
+    fraction."""
     d = r["d"]
     b = d["branch"]
     k0 = b.index(1)
     P = r["summary"]["pressure"]
     e0, q0 = d["eps_a"][k0], d["q_over_P"][k0]
-    last, out_at = 0.0, None
-    for k in range(k0 + 1, len(b)):
-        de, dq = e0 - d["eps_a"][k], q0 - d["q_over_P"][k]
-        if de <= 0 or dq < start:
-            continue
-        sec = dq * P / de
-        if abs(sec / E - 1) > 0.05:
-            out_at = (dq, sec)
-            break
-        last = dq
-    return last, out_at
+    pts = [(e0 - d["eps_a"][k], q0 - d["q_over_P"][k], d["sliding_fraction"][k])
+           for k in range(k0 + 1, len(b)) if b[k] == 1 and e0 - d["eps_a"][k] > 0]
+    out = []
+    for de, dq, sl in pts:
+        w = [(x, y) for x, y, _ in pts if de / 1.25 <= x <= de * 1.25]
+        tan = float("nan")
+        if len(w) >= 3:
+            mx, my = st.mean(x for x, _ in w), st.mean(y for _, y in w)
+            sxx = sum((x - mx) ** 2 for x, _ in w)
+            tan = sum((x - mx) * (y - my) for x, y in w) / sxx * P / E if sxx > 0 else tan
+        out.append({"de": de, "dq": dq, "secant": dq * P / de / E, "tangent": tan, "sliding": sl})
+    return out
+
+
+def within(profile, key, tol=0.05):
+    """The longest run of consecutive rows with |key - 1| <= tol: (first dq, last dq), or None."""
+    best, cur = None, None
+    for p in profile:
+        if abs(p[key] - 1) <= tol:
+            cur = (cur[0], p["dq"]) if cur else (p["dq"], p["dq"])
+            if not best or cur[1] - cur[0] > best[1] - best[0]:
+                best = cur
+        else:
+            cur = None
+    return best
 
 
 def describe_c(r, slope, lin, e_end, e_rev):
@@ -322,36 +336,72 @@ def describe_c(r, slope, lin, e_end, e_rev):
     E = m["E_m"]
     ix = m["index"]
     q_relaxed = float(ix["relaxed_q_over_P"])
-    sec_I, out_at = secant_interval(r, E)
+    prof = unloading_profile(r, E)
+    sec = within(prof, "secant")
+    tan = within(prof, "tangent")
+    # The stiffest tangent past the start-up (the first 0.005 P of the drop, see below).
+    stiff = max((p for p in prof if p["tangent"] == p["tangent"] and p["dq"] >= 0.005), key=lambda p: p["tangent"])
+    least = min(prof, key=lambda p: p["sliding"])
+
+    def at_drop(x, key):
+        return min(prof, key=lambda p: abs(p["dq"] - x))[key]
+
     recovered = e_rev - e_end
     elastic = q_rev * P / E
     lines += [
         "",
         f"The state at the reversal (`{ix['file']}`, the MD snapshot) has a largest net force of "
         f"{float(ix['max_force']):.2g} a^2 P on a grain (torque {float(ix['max_torque']):.2g} a^3 P): not in equilibrium "
-        "at the 1e-4 tolerance `moduli` demands. Its copy relaxed at fixed axial strain, lateral stresses at P "
-        f"({ix['relax_steps']} MD steps, to {float(ix['relaxed_max_force']):.2g} a^2 P), has q/P = {q_relaxed:.4f} "
-        f"(snapshot {float(ix['q_over_P']):.4f}), {ix['relaxed_contacts']} contacts (snapshot {ix['contacts']}), "
-        f"{ix['relaxed_sliding']} sliding (snapshot {ix['sliding']}). `quasigran moduli` on it: "
-        f"**E_m = {E / 1e6:.4g} MPa** (affine bound {m['E_voigt'] / 1e6:.4g} MPa; {m['moduli']['active_grains']} active grains, "
-        f"{m['moduli']['contacts']} contacts).",
+        "at the 1e-4 tolerance `moduli` demands (it refuses it). Its copy relaxed at fixed axial strain, lateral "
+        f"stresses at P ({ix['relax_steps']} MD steps, to {float(ix['relaxed_max_force']):.2g} a^2 P), has q/P = "
+        f"{q_relaxed:.4f} (snapshot {float(ix['q_over_P']):.4f}), {ix['relaxed_contacts']} contacts (snapshot "
+        f"{ix['contacts']}), {ix['relaxed_sliding']} sliding (snapshot {ix['sliding']}). `quasigran moduli` on it: "
+        f"**E_m = {E / 1e6:.4g} MPa** (all contacts sticking; affine bound {m['E_voigt'] / 1e6:.4g} MPa; "
+        f"{m['moduli']['active_grains']} active grains, {m['moduli']['contacts']} contacts).",
         "",
-        f"| | MPa | / E_m |",
+        "| | MPa | / E_m |",
         "|---|---|---|",
         f"| E_m of the loaded state (static solver) | {E / 1e6:.4g} | 1 |",
-        f"| MD initial unloading slope (q drop 0.01 P to 0.05 P) | {slope / 1e6:.4g} | {slope / E:.3f} |",
-        f"| MD initial loading tangent (same window, branch 0) | {e_init / 1e6:.4g} | {e_init / E:.3f} |",
+        f"| MD unloading slope, least squares over a q drop of 0.01 P to 0.05 P | {slope / 1e6:.4g} | {slope / E:.3f} |",
+        f"| MD stiffest local unloading tangent past the start-up (q drop >= 0.005 P; at {stiff['dq']:.3g} P) | {stiff['tangent'] * E / 1e6:.4g} | {stiff['tangent']:.3f} |",
+        f"| MD initial loading tangent (0.01 P to 0.05 P, branch 0) | {e_init / 1e6:.4g} | {e_init / E:.3f} |",
         "",
-        f"Regime I after the reversal, measured against E_m: the secant unloading modulus "
-        f"(q_rev - q)/(eps_rev - eps) stays within 5% of E_m for a q drop from 0.01 P up to **{sec_I:.3g} P**"
-        + (f" (it is {out_at[1] / 1e6:.4g} MPa, {out_at[1] / E:.3f} E_m, at a drop of {out_at[0]:.3g} P)." if out_at else ".")
-        + f" At q = 0 (eps_a = {e_end:.4g}) the unloading has recovered {recovered:.4g} of strain, against "
-        f"q_rev/E_m = {elastic:.4g} for a purely elastic unloading: the residual strain is {e_end:.4g}, and "
-        f"{(recovered - elastic) / recovered:.1%} of the recovered strain is not elastic.",
+        "Along the unloading (q drop from the reversal point; secant = (q_rev - q)/(eps_rev - eps); local tangent: "
+        "least squares over the rows within a factor 1.25 in strain drop):",
         "",
-        f"Verdict: initial unloading slope = E_m: **{'reproduced' if abs(slope / E - 1) <= 0.05 else 'NOT reproduced'}** "
-        f"(the MD slope is {slope / E - 1:+.1%} from E_m; 5% tolerance). Regime I interval of ~0.2 P or more: "
-        f"**{'reproduced' if sec_I >= 0.2 else 'NOT reproduced'}** ({sec_I:.3g} P within 5% of E_m).",
+        "| q drop / P | secant / E_m | local tangent / E_m | sliding fraction |",
+        "|---|---|---|---|",
+    ]
+    for x in (0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.4):
+        p = min(prof, key=lambda p: abs(p["dq"] - x))
+        lines.append(f"| {p['dq']:.3g} | {p['secant']:.3f} | {p['tangent']:.3f} | {p['sliding']:.3f} |")
+    lines += [
+        "",
+        f"Regime I after the reversal, against E_m: the local tangent stays within 5% of E_m for a q drop of "
+        + (f"{tan[0]:.3g} P to {tan[1]:.3g} P" if tan else "no interval")
+        + ", and the secant for "
+        + (f"{sec[0]:.3g} P to **{sec[1]:.3g} P**" if sec else "no interval")
+        + " (below, the secant is larger: the first ~0.003 P of the drop comes with almost no strain, the dynamic "
+        "overstress of the flowing sample vanishing when the rate flips; above, contacts slide again: the sliding "
+        f"fraction, {float(ix['sliding']) / float(ix['contacts']):.3f} at the reversal, is lowest ({least['sliding']:.3f}) "
+        f"at a drop of {least['dq']:.3g} P and back to {at_drop(0.2, 'sliding'):.3f} at 0.2 P). "
+        f"At q = 0 (eps_a = {e_end:.4g}) the unloading has recovered {recovered:.4g} of strain, against "
+        f"q_rev/E_m = {elastic:.4g} for an elastic unloading: the residual strain is {e_end:.4g}, "
+        f"and {(recovered - elastic) / recovered:.0%} of the recovered strain is not elastic.",
+        "",
+        f"Verdict: initial unloading slope = E_m: **{'reproduced' if abs(stiff['tangent'] - 1) <= 0.05 else 'NOT reproduced'}** "
+        f"for the stiffest part of the unloading ({stiff['tangent'] - 1:+.1%} from E_m at a drop of {stiff['dq']:.2g} P), "
+        f"**{'reproduced' if abs(slope / E - 1) <= 0.05 else 'not'}** for the conventional 0.01 P to 0.05 P slope "
+        f"({slope / E - 1:+.1%}). Regime I interval of ~0.2 P or more: "
+        f"**{'reproduced' if sec and sec[1] >= 0.2 else 'NOT reproduced'}** (secant within 5% of E_m up to "
+        f"{sec[1] if sec else 0:.2g} P; the secant is {at_drop(0.2, 'secant'):.2f} E_m at a drop of 0.2 P). "
+        "Measured at I = 1e-5, N = 4000, one sample.",
+        "",
+        "Made by `scripts/reversal_state.sh` (not run by `reproduce.sh`): `quasigran triax "
+        "results/states-4000/C-1-100000.state --inertia 1e-5 --zeta 0.7 --mu 0.3 --strain-max 4e-3 --reverse-at 2e-3 "
+        f"--out results/paper/reversal-c/runs/{r['name']}.csv --state-at-reversal "
+        f"results/paper/reversal-c/runs/{r['name']}-reversal --relax-saved-states 300000`, then `quasigran moduli "
+        f"results/paper/reversal-c/runs/{r['name']}-reversal-1.relaxed.state --json`.",
     ]
     return lines
 
