@@ -127,6 +127,16 @@ for r in rows:
           f"sliding {r['n_sliding']:5d}  h {r['h']:6d}  h/N* {r['h_over_N_star']:.3f}  h/DOF {r['h_over_DOF']:.4f}  "
           f"k {r['k']}")
 
+out_md = os.path.join(args.out, "indeterminacy_path.md")
+with open(out_md, "w") as f:
+    f.write("| sample | eps_a | q/P | z | z* | N* | sliding | unknowns - DOF | h | h/N* | h/DOF | k (non-trivial) |\n")
+    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+    for r in rows:
+        f.write(f"| {r['sample']} | {r['eps_a']:.3g} | {r['q_over_P']:.3f} | {r['z']:.3f} | {r['z_star']:.3f} | "
+                f"{r['N_star']} | {r['n_sliding']} ({r['sliding_fraction']:.3f}) | {r['unknowns'] - r['dofs']} | "
+                f"{r['h']} | {r['h_over_N_star']:.3f} | {r['h_over_DOF']:.4f} | {r['k']} ({r['k_nontrivial']}) |\n")
+print(f"wrote {out_md}", file=sys.stderr)
+
 import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
