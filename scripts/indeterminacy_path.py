@@ -148,7 +148,12 @@ for sample, style in zip(sorted({r["sample"] for r in rows}), ["o-", "s--", "^-.
     rs = sorted((r for r in rows if r["sample"] == sample), key=lambda r: r["eps_a"])
     e = [max(r["eps_a"], floor) for r in rs]
     ax1.plot(e, [r["h_over_DOF"] for r in rs], style, label=sample)
-    ax2.plot(e, [r["q_over_P"] for r in rs], style, label=sample)
+    line = ax2.plot(e, [r["q_over_P"] for r in rs], style[0], label=f"{sample}: saved states")[0]
+    full = os.path.join(args.out, sample, "triax.csv")
+    if os.path.exists(full):  # the whole MD curve, thin
+        ts = [t for t in read_csv(full) if float(t["eps_a"]) >= floor]
+        ax2.plot([float(t["eps_a"]) for t in ts], [float(t["q_over_P"]) for t in ts], "-", lw=0.8,
+                 color=line.get_color(), label=f"{sample}: MD")
 ax1.axhline(0.1, color="grey", lw=0.8, ls=":")
 ax1.text(floor * 1.2, 0.105, "10% (the paper)", color="grey", fontsize=8)
 ax1.set_ylabel("h / DOF (sliding contacts: 1 unknown)")
