@@ -395,7 +395,8 @@ def describe_c(r, slope, lin, e_end, e_rev):
         f"({slope / E - 1:+.1%}). Regime I interval of ~0.2 P or more: "
         f"**{'reproduced' if sec and sec[1] >= 0.2 else 'NOT reproduced'}** (secant within 5% of E_m up to "
         f"{sec[1] if sec else 0:.2g} P; the secant is {at_drop(0.2, 'secant'):.2f} E_m at a drop of 0.2 P). "
-        "Measured at I = 1e-5, N = 4000, one sample.",
+        "Measured at I = 1e-5, N = 4000, one sample; at N = 500 with I = 1e-5 and 1e-6 the interval is "
+        "no longer (docs/triaxial.md).",
         "",
         "Made by `scripts/reversal_state.sh` (not run by `reproduce.sh`): `quasigran triax "
         "results/states-4000/C-1-100000.state --inertia 1e-5 --zeta 0.7 --mu 0.3 --strain-max 4e-3 --reverse-at 2e-3 "
