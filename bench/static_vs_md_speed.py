@@ -89,6 +89,7 @@ def agreement_report(static, md, q_max):
 
 
 def main():
+    global QG
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("state")
     ap.add_argument("--out", required=True)
@@ -98,7 +99,6 @@ def main():
     ap.add_argument("--zeta", type=float, default=0.7)
     ap.add_argument("--quasigran", default=QG, help="the binary (a copy keeps a long study safe from rebuilds)")
     args = ap.parse_args()
-    global QG
     QG = args.quasigran
     runs = os.path.join(args.out, "runs")
     os.makedirs(runs, exist_ok=True)

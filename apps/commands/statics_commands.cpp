@@ -139,7 +139,11 @@ Command add_static_command(CLI::App& app) {
               if (stem.size() > 4 && stem.substr(stem.size() - 4) == ".csv") stem.resize(stem.size() - 4);
               write_file_atomic(stem + ".json", [&](std::ostream& o) { o << j.dump(2) << '\n'; });
             }
-            if (!a->state_out.empty()) write_state(r.final_state, a->state_out);
+            if (!a->state_out.empty()) {  // a state holds touching contacts only: the opened ones are dropped
+              State last = r.final_state;
+              std::erase_if(last.contacts, [](const Contact& c) { return !(c.h > 0); });
+              write_state(last, a->state_out);
+            }
             std::printf("%s: %s\n", statics::to_string(r.end), r.reason.c_str());
             std::printf("increments %zu, q/P %.6g, eps_a %.6g, eps_v %.6g, sliding %d, open %d, max residual %.3g, %.2f s\n",
                         r.records.size() - 1, r.q_end, r.records.back().eps_a, r.records.back().eps_v,
