@@ -157,6 +157,38 @@ def main():
         print(f"| {t['method']} | {t['param']:g} | {t['cpu_seconds']:.2f} | {t['wall_seconds']:.2f} | "
               f"{t['error']:.2e}{ref_mark} | {t['steps']} | {t['extra']} |")
 
+    # CPU seconds to reach given errors: log-log interpolation between the runs bracketing it
+    # (the cheapest bracketing pair; nan when no run is that accurate).
+    def cost_at(method, target):
+        pts = sorted(((t["cpu_seconds"], t["error"]) for t in table
+                      if t["method"] == method and t["error"] > 0 and math.isfinite(t["error"])))
+        best = math.nan
+        for (c0, e0) in pts:
+            if e0 <= target:
+                best = c0 if not math.isfinite(best) else min(best, c0)
+        for (c0, e0), (c1, e1) in ((a, b) for a in pts for b in pts if a[1] > target >= b[1]):
+            f = (math.log(e0) - math.log(target)) / (math.log(e0) - math.log(e1))
+            c = math.exp(math.log(c0) + f * (math.log(c1) - math.log(c0)))
+            best = c if not math.isfinite(best) else min(best, c)
+        return best
+    def md_cost_at(target):
+        c = cost_at("md_ncc", target)
+        if math.isfinite(c):
+            return c, False
+        # Beyond the sweep: MD's error is measured to fall like I and its cost to grow like 1/I,
+        # so cost ~ (cost x error of the most accurate run) / target (marked as extrapolated).
+        pts = [t for t in table if t["method"] == "md_ncc" and math.isfinite(t["error"]) and t["error"] > 0]
+        last = min(pts, key=lambda t: t["error"])
+        return last["cpu_seconds"] * last["error"] / target, True
+    costs = {}
+    for target in (5e-3, 1e-3):
+        cs = cost_at("static", target)
+        cm, extrapolated = md_cost_at(target)
+        costs[f"{target:g}"] = {"static_cpu": cs, "md_cpu": cm, "md_extrapolated": extrapolated,
+                                "md_over_static": cm / cs}
+        print(f"CPU to reach error {target:g}: static {cs:.3g} s, MD NCC {cm:.3g} s"
+              f"{' (extrapolated, error ~ I)' if extrapolated else ''}, MD / static {cm / cs:.3g}")
+
     # Issue 5's agreement criteria, static reference against the lowest-I MD run, up to q_max.
     md = results[-1]
     agreement = agreement_report(ref, md["curve"], args.q_max)
@@ -167,7 +199,8 @@ def main():
     agreement.update({"md_inertia": md["param"], "E_m": e_m, "md_initial_slope": slope,
                       "E_m_over_md_slope": e_m / slope, "reference_dq": dqs[-1],
                       "reference_eps_a_at_q_max": e_top,
-                      "static_convergence": table[len(dqs) - 2]["error"]})
+                      "static_convergence": table[len(dqs) - 2]["error"] if len(dqs) > 1 else None,
+                      "cpu_to_error": costs})
     with open(os.path.join(args.out, "agreement.json"), "w") as f:
         json.dump(agreement, f, indent=2)
     print(f"agreement, static dq {dqs[-1]:g} against MD NCC I {md['param']:g}, q/P <= {args.q_max:g}: "
