@@ -403,6 +403,11 @@ def describe_c(r, slope, lin, e_end, e_rev):
         f"--out results/paper/reversal-c/runs/{r['name']}.csv --state-at-reversal "
         f"results/paper/reversal-c/runs/{r['name']}-reversal --relax-saved-states 300000`, then `quasigran moduli "
         f"results/paper/reversal-c/runs/{r['name']}-reversal-1.relaxed.state --json`.",
+        "",
+        "The static solver on the fixed network (the quasistatic, no-creation limit; docs/static-solver.md, "
+        "\"Load reversal on a C state\", `scripts/static_reversal.sh`) reproduces both parts on C-1-100000 "
+        "(500 grains, reversal at q/P = 0.25): initial unloading slope 1.007 E_m of the loaded state, secant "
+        "within 5% of E_m over a drop of 0.2 P.",
     ]
     return lines
 
