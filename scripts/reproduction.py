@@ -408,8 +408,13 @@ def describe_c(r, slope, lin, e_end, e_rev):
         "\"Load reversal on a C state\", `scripts/static_reversal.sh`) reproduces both parts on C-1-100000 "
         "(500 grains, reversal at q/P = 0.25): initial unloading slope 1.007 E_m of the loaded state, secant "
         "within 5% of E_m over a drop of 0.2 P.",
+        "",
+        ADD_MD_EARLY_REVERSAL,
     ]
     return lines
+
+
+ADD_MD_EARLY_REVERSAL = ('MD from the same 500-grain state reversed at the same point (eps_a = 1.31e-4, q/P = 0.25; `scripts/static_reversal.sh`) agrees: secant unloading modulus after a drop of 0.2 P = 248.8 MPa (0.986 of the static E_m above) in the full run at I = 1e-5, 0.967 E_m in NCC at I = 1e-5 and 1e-6 (0.951 at 0.225 P). So check 4 holds for a reversal early in the curve, in MD as in the static limit; the 4000-grain MD reversal above, at q/P = 0.55 (eps_a = 2e-3, deep in regime II with 23% of the contacts sliding), keeps E_m within 5% over only 0.043 P (0.79 E_m at 0.2 P): the interval shrinks as the reversal point moves into regime II.')
 
 
 def describe_a(r, slope, lin, e_end, e_rev):
