@@ -52,7 +52,7 @@ def read_curve(path):
 def eps_at(curve, q):
     """Axial strain where q/P first reaches q (linear interpolation between rows)."""
     for (q0, e0, _), (q1, e1, _) in zip(curve, curve[1:]):
-        if q0 < q <= q1 and q1 > q0:
+        if q0 < q <= q1 + 1e-6 and q1 > q0:  # q1 may fall short of a target by the state's own q/P
             return e0 + (e1 - e0) * (q - q0) / (q1 - q0)
     return math.nan
 
@@ -110,6 +110,9 @@ def main():
     for dq in dqs:
         out = os.path.join(runs, f"static-dq{dq:g}.csv")
         log = out + ".log"
+        js = out[:-4] + ".json"
+        if os.path.exists(js) and json.load(open(js)).get("end") == "stopped":
+            os.remove(out)  # an interrupted run is not a result
         if not os.path.exists(out):
             print(f"static dq {dq:g} ...", file=sys.stderr, flush=True)
             timed([QG, "static", args.state, "--q-max", f"{args.q_max:g}", "--dq", f"{dq:g}", "--out", out], log)
