@@ -27,7 +27,8 @@ struct IndeterminacyArgs {
   std::string csv, mobilization_out;
   double tol = -1;
   int bins = 20;
-  bool as_json = false, all_sticking = false;
+  bool as_json = false, all_sticking = false, no_distance = false;
+  double block_tol = 1e-10;
 };
 
 json analyse(const std::string& path, const std::string& statuses, const IndeterminacyArgs& a) {
@@ -52,6 +53,36 @@ json analyse(const std::string& path, const std::string& statuses, const Indeter
   j["z_star"] = z.z_star;
   j["mu"] = s.material.mu;
   j["mobilization"] = to_json(mobilization(net, a.bins));
+  if (!a.no_distance) {
+    BoundaryDistanceSettings bs;
+    bs.rank_tolerance = a.tol;
+    bs.block_tolerance = a.block_tol;
+    AdmissibleBoundaryDistance bd(bs);
+    bd.compute(net, slip);
+    if (bd.info() != AdmissibleBoundaryDistance::Info::Success) throw Error(path + ": boundary distance: " + bd.message());
+    json b = to_json(bd.result());
+    const auto& r = bd.result();
+    if (r.argmin >= 0) {
+      const int nc = r.contacts[r.argmin].contact;
+      b["argmin"]["state_contact"] = net.contacts[nc].state_index;
+      b["argmin"]["status"] = to_string(net.contacts[nc].status);
+      b["argmin"]["mobilization"] = net.contacts[nc].ft.norm() / (s.material.mu * net.contacts[nc].fn);
+      // The minimizing self-stress: its largest contact change and how many contacts it spreads over.
+      const Eigen::VectorXd d = bd.minimizing_self_stress(r.argmin);
+      double sum2 = 0, sum4 = 0, dmax = 0;
+      for (const auto& c : net.contacts) {
+        if (c.status == ContactStatus::Open) continue;
+        const double x = d.segment(c.row, c.rows()).squaredNorm();
+        sum2 += x;
+        sum4 += x * x;
+        dmax = std::max(dmax, std::sqrt(x));
+      }
+      b["argmin"]["self_stress_max_contact_change_over_mean_fn"] = dmax / r.mean_fn;
+      b["argmin"]["self_stress_participation"] = sum4 > 0 ? sum2 * sum2 / sum4 : 0.0;
+    }
+    if (r.cone_argmin >= 0) b["cone_argmin"]["state_contact"] = net.contacts[r.contacts[r.cone_argmin].contact].state_index;
+    j["boundary_distance"] = b;
+  }
   return j;
 }
 
@@ -75,12 +106,35 @@ void print_text(const json& j) {
     std::printf("  mobilization |FT|/(mu FN): mean %.4f  max %.4f  at limit %.2f%%  min cone distance %.3g <FN>\n",
                 m["mean"].get<double>(), m["max"].get<double>(), 100 * m["fraction_at_limit"].get<double>(),
                 m["cone_distance_over_mean_fn"]["min"].get<double>());
+  if (j.contains("boundary_distance")) {
+    const auto& b = j["boundary_distance"];
+    auto str = [](const json& v) {
+      char buf[64];
+      if (v.is_string()) return v.get<std::string>();
+      std::snprintf(buf, sizeof buf, "%.4g", v.get<double>());
+      return std::string(buf);
+    };
+    std::printf("  distance to the admissible boundary: %s <FN> (%s a^2 P); per-contact cone distance %s <FN>;"
+                " %d of %zu contacts determined (P_cc = 0)  (%.2f s QR + %.2f s blocks)\n",
+                str(b["distance_over_mean_fn"]).c_str(), str(b["distance_over_a2P"]).c_str(),
+                str(b["cone_distance_over_mean_fn"]).c_str(), b["determined_contacts"].get<int>(),
+                b["contacts"].get<std::size_t>(), b["seconds_qr"].get<double>(), b["seconds_blocks"].get<double>());
+    if (b.contains("argmin"))
+      std::printf("    at contact %d (%s, mobilization %.4f, tr P_cc %.4f, its cone distance %.4g <FN>); the self-stress"
+                  " spreads over ~%.0f contacts, largest change %.3g <FN>\n",
+                  b["argmin"]["state_contact"].get<int>(), b["argmin"]["status"].get<std::string>().c_str(),
+                  b["argmin"]["mobilization"].get<double>(), b["argmin"]["trace"].get<double>(),
+                  b["argmin"]["cone_distance_over_mean_fn"].get<double>(),
+                  b["argmin"]["self_stress_participation"].get<double>(),
+                  b["argmin"]["self_stress_max_contact_change_over_mean_fn"].get<double>());
+  }
 }
 
 void write_csv(const std::string& path, const std::vector<json>& rows) {
   write_file_atomic(path, [&](std::ostream& out) {
     out << "state,statuses,active_grains,z_star,sticking,sliding,frictionless,open,unknowns,dofs,rank,h,k,"
-           "trivial,nontrivial,h_per_grain,h_per_dof,mobilization_mean,fraction_at_limit\n";
+           "trivial,nontrivial,h_per_grain,h_per_dof,mobilization_mean,fraction_at_limit,"
+           "boundary_distance_over_mean_fn,cone_distance_over_mean_fn,determined_contacts\n";
     for (const auto& j : rows) {
       const auto& c = j["contacts"];
       const auto& t = j["trivial_mechanisms"];
@@ -91,7 +145,15 @@ void write_csv(const std::string& path, const std::vector<json>& rows) {
           << j["nontrivial_mechanisms"] << ',' << format_double(j["h_per_grain"].get<double>()) << ','
           << format_double(j["h_per_dof"].get<double>()) << ','
           << format_double(j["mobilization"]["mean"].get<double>()) << ','
-          << format_double(j["mobilization"]["fraction_at_limit"].get<double>()) << '\n';
+          << format_double(j["mobilization"]["fraction_at_limit"].get<double>()) << ',';
+      if (j.contains("boundary_distance")) {
+        const auto& b = j["boundary_distance"];
+        auto f = [](const json& v) { return v.is_string() ? v.get<std::string>() : format_double(v.get<double>()); };
+        out << f(b["distance_over_mean_fn"]) << ',' << f(b["cone_distance_over_mean_fn"]) << ','
+            << b["determined_contacts"].get<int>() << '\n';
+      } else {
+        out << ",,\n";
+      }
     }
   });
 }
@@ -115,6 +177,11 @@ Command add_indeterminacy_command(CLI::App& app) {
   cmd->add_option("--csv", a->csv, "write one row per state to this CSV");
   cmd->add_option("--mobilization", a->mobilization_out,
                   "write the mobilization histograms (JSON; plot with scripts/plot_mobilization.py)");
+  cmd->add_flag("--no-distance", a->no_distance,
+                "skip the distance of the forces from the boundary of the admissible set (a second QR)");
+  cmd->add_option("--block-tol", a->block_tol,
+                  "eigenvalues of a contact's self-stress projector block below this count as zero")
+      ->check(CLI::Range(1e-16, 1e-2));
   cmd->add_flag("--json", a->as_json, "print JSON");
   return {cmd, [a] {
             if (!a->statuses.empty() && a->statuses.size() != a->states.size())

@@ -2,6 +2,7 @@
 
 #include "quasigran/io/state_io.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <SuiteSparseQR.hpp>
 
 #include <algorithm>
@@ -314,6 +315,488 @@ nlohmann::json to_json(const Mobilization& m) {
           {"above_one", m.above_one},
           {"fraction_at_limit", m.fraction_at_limit},
           {"cone_distance_over_mean_fn", {{"min", m.min_distance}, {"mean", m.mean_distance}}}};
+}
+
+}  // namespace qg::statics
+
+// --- distance from the boundary of the admissible set -------------------------------------------
+
+namespace qg::statics {
+
+namespace {
+
+using Vec3d = Eigen::Vector3d;
+using Mat3d = Eigen::Matrix3d;
+
+// Smallest t > 0 at which y0 + t w leaves the cone {mu y_0 >= |(y_1, y_2)|} (y0 inside it);
+// INFINITY when the ray stays inside. h(t) = mu y_0(t) - |y_t(t)| is concave with h(0) > 0, so
+// the exit is the first positive root of mu^2 y_0^2 = |y_t|^2 with y_0 >= 0.
+double cone_exit(const Vec3d& y0, const Vec3d& w, double mu) {
+  const double a = y0[0], b = w[0];
+  const Eigen::Vector2d c(y0[1], y0[2]), e(w[1], w[2]);
+  const double m2 = mu * mu;
+  const double A = m2 * b * b - e.squaredNorm();
+  const double B = m2 * a * b - c.dot(e);  // half the linear coefficient
+  const double C = m2 * a * a - c.squaredNorm();
+  if (!(C > 0)) return 0;  // on (or outside) the boundary already
+  double roots[2];
+  int n = 0;
+  const double scale = std::max({std::abs(A), std::abs(B), std::abs(C)});
+  if (std::abs(A) <= 1e-14 * scale) {
+    if (B != 0) roots[n++] = -C / (2 * B);
+  } else {
+    const double disc = B * B - A * C;
+    if (disc >= 0) {
+      const double q = -(B + std::copysign(std::sqrt(disc), B));
+      roots[n++] = q / A;
+      if (q != 0) roots[n++] = C / q;
+    }
+  }
+  double best = INFINITY;
+  for (int k = 0; k < n; ++k)
+    if (roots[k] > 0 && a + roots[k] * b >= -1e-12 * std::abs(a) && roots[k] < best) best = roots[k];
+  return best;
+}
+
+// Minimum of a 2 pi-periodic function: a scan of `samples` angles, then golden-section search
+// around every sampled local minimum.
+template <class F>
+double periodic_minimum(F&& f, int samples, double* argmin) {
+  const double two_pi = 2 * M_PI;
+  const int n = std::max(samples, 8);
+  std::vector<double> v(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) v[k] = f(two_pi * k / n);
+  double best = INFINITY, best_t = 0;
+  for (int k = 0; k < n; ++k) {
+    const double prev = v[(k + n - 1) % n], next = v[(k + 1) % n];
+    if (!(v[k] <= prev && v[k] <= next) || !std::isfinite(v[k])) continue;
+    double lo = two_pi * (k - 1) / n, hi = two_pi * (k + 1) / n;
+    const double g = 0.5 * (std::sqrt(5.0) - 1);
+    double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+    double f1 = f(x1), f2 = f(x2);
+    for (int it = 0; it < 80 && hi - lo > 1e-15; ++it) {
+      if (f1 <= f2) {
+        hi = x2; x2 = x1; f2 = f1; x1 = hi - g * (hi - lo); f1 = f(x1);
+      } else {
+        lo = x1; x1 = x2; f1 = f2; x2 = lo + g * (hi - lo); f2 = f(x2);
+      }
+    }
+    const double t = f1 <= f2 ? x1 : x2, ft = std::min(f1, f2);
+    const double cand = std::min(ft, v[k]);
+    if (cand < best) {
+      best = cand;
+      best_t = ft <= v[k] ? t : two_pi * k / n;
+    }
+  }
+  if (argmin) *argmin = best_t;
+  return best;
+}
+
+}  // namespace
+
+double cone_boundary_distance(const Vec3d& y0, const Mat3d& P, int unknowns, double mu, double tol, int samples,
+                              Vec3d* target, int* block_rank) {
+  Vec3d p = Vec3d::Zero();
+  double dist = INFINITY;
+  int rank = 0;
+  if (unknowns == 1) {
+    const double lam = P(0, 0);
+    rank = lam > tol ? 1 : 0;
+    if (rank) dist = std::max(0.0, y0[0]) / std::sqrt(lam);
+    p.setZero();
+  } else {
+    Eigen::SelfAdjointEigenSolver<Mat3d> es(0.5 * (P + P.transpose()));
+    const Vec3d lam = es.eigenvalues();  // ascending
+    const Mat3d V = es.eigenvectors();
+    for (int k = 0; k < 3; ++k) rank += lam[k] > tol;
+    const double inside = mu * y0[0] - std::hypot(y0[1], y0[2]);
+    if (rank > 0 && !(inside > 0)) {
+      dist = 0;
+      p = y0;
+    } else if (rank == 3) {
+      // Boundary = union of the rays t u(phi), t >= 0, u = (1, mu cos phi, mu sin phi); on each,
+      // the closest point in the metric W = P^-1 is t* = max(0, u.W y0 / u.W u).
+      const Mat3d W = V * lam.cwiseInverse().asDiagonal() * V.transpose();
+      const Vec3d Wy = W * y0;
+      auto point = [&](double phi) {
+        const Vec3d u(1, mu * std::cos(phi), mu * std::sin(phi));
+        const double t = std::max(0.0, u.dot(Wy) / u.dot(W * u));
+        return Vec3d(t * u);
+      };
+      auto value = [&](double phi) {
+        const Vec3d e = point(phi) - y0;
+        return e.dot(W * e);
+      };
+      double phi = 0;
+      dist = std::sqrt(std::max(0.0, periodic_minimum(value, samples, &phi)));
+      p = point(phi);
+    } else if (rank == 2) {
+      const Vec3d v1 = V.col(1), v2 = V.col(2);
+      auto dir = [&](double psi) { return Vec3d(std::cos(psi) * v1 + std::sin(psi) * v2); };
+      auto value = [&](double psi) -> double {
+        const double t = cone_exit(y0, dir(psi), mu);
+        if (!std::isfinite(t)) return INFINITY;
+        const double c = std::cos(psi), s = std::sin(psi);
+        return t * std::sqrt(c * c / lam[1] + s * s / lam[2]);
+      };
+      double psi = 0;
+      dist = periodic_minimum(value, samples, &psi);
+      if (std::isfinite(dist)) p = y0 + cone_exit(y0, dir(psi), mu) * dir(psi);
+    } else if (rank == 1) {
+      const Vec3d v = V.col(2);
+      const double tp = cone_exit(y0, v, mu), tm = cone_exit(y0, -v, mu);
+      const double t = std::min(tp, tm);
+      if (std::isfinite(t)) {
+        dist = t / std::sqrt(lam[2]);
+        p = y0 + (tp <= tm ? t : -t) * v;
+      }
+    }
+  }
+  if (target) *target = p;
+  if (block_rank) *block_rank = rank;
+  return dist;
+}
+
+// The factorization kept for minimizing_self_stress: the weighted A (dofs x unknowns), the
+// column permutation E of A^T, and R11 (and its transpose L) of the squeezed R.
+struct AdmissibleBoundaryDistance::Factor {
+  SparseMatrix Aw;                    // weighted equilibrium matrix, dofs x unknowns
+  std::vector<double> weight;         // per unknown
+  std::vector<int> perm;              // E: column k of R is dof perm[k]
+  std::vector<int> pos;               // inverse of perm restricted to k < r, -1 otherwise
+  SparseMatrix R11, L;                // r x r upper triangular and its transpose
+  std::vector<int> contact_unknown;   // per network contact: first unknown (-1 open)
+  int r = 0;
+  // What minimizing_self_stress needs of the network.
+  int rows = 0;                       // rows of G
+  double mu = 0;
+  std::vector<int> row;               // per network contact
+  std::vector<ContactStatus> status;  // per network contact
+  std::vector<Eigen::Vector2d> slip_t;// per network contact: slip direction in (t1, t2) (sliding)
+  std::vector<Vec3d> y0;              // per result entry: f0_c in weighted unknowns
+};
+
+AdmissibleBoundaryDistance::~AdmissibleBoundaryDistance() { delete factor_; }
+
+AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& net, const std::vector<Vec3>& slip) {
+  info_ = Info::NotComputed;
+  result_ = {};
+  delete factor_;
+  factor_ = new Factor;
+  Factor& F = *factor_;
+  BoundaryDistanceResult& res = result_;
+  const double mu = net.material.mu;
+  const double wslide = std::sqrt(1 + mu * mu);
+  const UnknownLayout u = unknown_layout(net);
+  F.contact_unknown = u.first;
+  F.rows = net.rows;
+  F.mu = mu;
+  F.row.resize(net.contacts.size());
+  F.status.resize(net.contacts.size());
+  F.slip_t.assign(net.contacts.size(), Eigen::Vector2d::Zero());
+  for (std::size_t c = 0; c < net.contacts.size(); ++c) {
+    const NetworkContact& nc = net.contacts[c];
+    F.row[c] = nc.row;
+    F.status[c] = nc.status;
+    if (nc.status == ContactStatus::Sliding) {
+      const Vec3 sd = slip_direction(net, static_cast<int>(c), slip);
+      F.slip_t[c] = Eigen::Vector2d(sd.dot(nc.t1), sd.dot(nc.t2));
+    }
+  }
+  F.weight.assign(static_cast<std::size_t>(u.size), 1.0);
+  for (std::size_t c = 0; c < net.contacts.size(); ++c)
+    if (net.contacts[c].status == ContactStatus::Sliding) F.weight[u.first[c]] = wslide;
+  // Column scaling by 1/weight: A x = A W^-1 (W x), y = W x the weighted unknowns.
+  F.Aw = equilibrium_matrix(net, slip);
+  for (int col = 0; col < F.Aw.outerSize(); ++col)
+    for (SparseMatrix::InnerIterator it(F.Aw, col); it; ++it) it.valueRef() /= F.weight[col];
+  const int m = static_cast<int>(F.Aw.rows()), n = static_cast<int>(F.Aw.cols());
+
+  // Mean normal force and a^2 P.
+  std::size_t carrying = 0;
+  double sum_fr = 0;
+  for (const auto& c : net.contacts)
+    if (c.status != ContactStatus::Open) {
+      res.mean_fn += c.fn;
+      ++carrying;
+      sum_fr += c.fn * c.dist;
+    }
+  if (carrying) res.mean_fn /= double(carrying);
+  if (net.volume > 0) res.a2p = net.mean_diameter * net.mean_diameter * sum_fr / (3 * net.volume);
+
+  // QR of A^T (unknowns x dofs).
+  const auto t0 = std::chrono::steady_clock::now();
+  LongSparse At(SparseMatrix(F.Aw.transpose()));
+  At.makeCompressed();
+  cholmod_sparse Ac = view(At);
+  CholmodCommon common;
+  cholmod_sparse* R = nullptr;
+  SuiteSparse_long* E = nullptr;
+  const SuiteSparse_long rank =
+      n == 0 || m == 0 ? 0
+                       : SuiteSparseQR<double>(SPQR_ORDERING_DEFAULT,
+                                               settings_.rank_tolerance < 0 ? SPQR_DEFAULT_TOL : settings_.rank_tolerance,
+                                               0, &Ac, &R, &E, &common.cc);
+  if (rank < 0 || common.cc.status < CHOLMOD_OK) {
+    if (R) cholmod_l_free_sparse(&R, &common.cc);
+    if (E) cholmod_l_free(static_cast<size_t>(m), sizeof(SuiteSparse_long), E, &common.cc);
+    info_ = Info::NumericalIssue;
+    message_ = "SuiteSparseQR failed (CHOLMOD status " + std::to_string(common.cc.status) + ")";
+    return *this;
+  }
+  F.r = static_cast<int>(rank);
+  res.rank = F.r;
+  res.h = n - F.r;
+  F.perm.resize(static_cast<std::size_t>(m));
+  for (int k = 0; k < m; ++k) F.perm[k] = E ? static_cast<int>(E[k]) : k;
+  F.pos.assign(static_cast<std::size_t>(m), -1);
+  for (int k = 0; k < F.r; ++k) F.pos[F.perm[k]] = k;
+  // R11: the first r columns of the squeezed R, checked upper triangular with a non-zero diagonal.
+  std::vector<Eigen::Triplet<double>> trip;
+  bool squeezed = true;
+  if (R) {
+    const auto* Rp = static_cast<const SuiteSparse_long*>(R->p);
+    const auto* Ri = static_cast<const SuiteSparse_long*>(R->i);
+    const auto* Rx = static_cast<const double*>(R->x);
+    for (int k = 0; k < F.r; ++k) {
+      double diag = 0;
+      for (SuiteSparse_long p = Rp[k]; p < Rp[k + 1]; ++p) {
+        if (Ri[p] > k && Rx[p] != 0) squeezed = false;
+        if (Ri[p] == k) diag = Rx[p];
+        if (Ri[p] <= k && Rx[p] != 0) trip.emplace_back(static_cast<int>(Ri[p]), k, Rx[p]);
+      }
+      if (diag == 0) squeezed = false;
+    }
+  }
+  if (R) cholmod_l_free_sparse(&R, &common.cc);
+  if (E) cholmod_l_free(static_cast<size_t>(m), sizeof(SuiteSparse_long), E, &common.cc);
+  if (!squeezed) {
+    info_ = Info::NumericalIssue;
+    message_ = "SuiteSparseQR's R(0:r, 0:r) is not upper triangular with a non-zero diagonal";
+    return *this;
+  }
+  F.R11.resize(F.r, F.r);
+  F.R11.setFromTriplets(trip.begin(), trip.end());
+  F.L = SparseMatrix(F.R11.transpose());
+  res.seconds_qr = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Diagonal blocks: X = L^-1 (E_1^T A e_J) by Gilbert-Peierls, P_cc = I - X^T X.
+  const auto t1 = std::chrono::steady_clock::now();
+  const int r = F.r;
+  const int* Lp = F.L.outerIndexPtr();
+  const int* Li = F.L.innerIndexPtr();
+  const double* Lx = F.L.valuePtr();
+  std::vector<double> diag(static_cast<std::size_t>(r));
+  for (int j = 0; j < r; ++j) {
+    diag[j] = 0;
+    for (int p = Lp[j]; p < Lp[j + 1]; ++p)
+      if (Li[p] == j) diag[j] = Lx[p];
+  }
+  std::vector<double> x(3 * static_cast<std::size_t>(r), 0.0);
+  std::vector<int> mark(static_cast<std::size_t>(r), -1), stack, pstack, post;
+  stack.reserve(1024);
+  pstack.reserve(1024);
+  post.reserve(1024);
+  const double block_tol = settings_.block_tolerance;
+  res.distance = INFINITY;
+  res.cone_distance = INFINITY;
+  for (std::size_t c = 0; c < net.contacts.size(); ++c) {
+    const NetworkContact& nc = net.contacts[c];
+    if (nc.status == ContactStatus::Open) continue;
+    const int first = u.first[c];
+    const int k = nc.status == ContactStatus::Sticking ? 3 : 1;
+    // Reach of the contact's DOFs in the graph of L (topological order = reverse postorder).
+    post.clear();
+    const int id = static_cast<int>(c);
+    for (int a = 0; a < k; ++a)
+      for (SparseMatrix::InnerIterator it(F.Aw, first + a); it; ++it) {
+        const int s = F.pos[it.row()];
+        if (s < 0) continue;
+        x[3 * static_cast<std::size_t>(s) + a] += it.value();
+        if (mark[s] == id) continue;
+        stack.assign(1, s);
+        pstack.assign(1, Lp[s]);
+        mark[s] = id;
+        while (!stack.empty()) {
+          const int j = stack.back();
+          int& p = pstack.back();
+          bool pushed = false;
+          for (; p < Lp[j + 1]; ++p) {
+            const int i = Li[p];
+            if (i == j || mark[i] == id) continue;
+            mark[i] = id;
+            ++p;
+            stack.push_back(i);
+            pstack.push_back(Lp[i]);
+            pushed = true;
+            break;
+          }
+          if (!pushed) {
+            post.push_back(j);
+            stack.pop_back();
+            pstack.pop_back();
+          }
+        }
+      }
+    Mat3d XtX = Mat3d::Zero();
+    for (auto it = post.rbegin(); it != post.rend(); ++it) {
+      const int j = *it;
+      double* xj = &x[3 * static_cast<std::size_t>(j)];
+      for (int a = 0; a < k; ++a) xj[a] /= diag[j];
+      for (int p = Lp[j]; p < Lp[j + 1]; ++p) {
+        const int i = Li[p];
+        if (i == j) continue;
+        double* xi = &x[3 * static_cast<std::size_t>(i)];
+        for (int a = 0; a < k; ++a) xi[a] -= Lx[p] * xj[a];
+      }
+      for (int a = 0; a < k; ++a)
+        for (int b = 0; b < k; ++b) XtX(a, b) += xj[a] * xj[b];
+    }
+    for (int j : post)
+      for (int a = 0; a < 3; ++a) x[3 * static_cast<std::size_t>(j) + a] = 0;
+    Mat3d P = Mat3d::Zero();
+    P.topLeftCorner(k, k) = Mat3d::Identity().topLeftCorner(k, k) - XtX.topLeftCorner(k, k);
+    // f0 in weighted unknowns.
+    Vec3d y0 = Vec3d::Zero();
+    if (k == 3) y0 = Vec3d(nc.fn, nc.ft.dot(nc.t1), nc.ft.dot(nc.t2));
+    else y0[0] = F.weight[first] * nc.fn;
+    ContactBoundaryDistance cd;
+    cd.contact = id;
+    cd.unknowns = k;
+    cd.trace = P.trace();
+    cd.distance = cone_boundary_distance(y0, P, k, mu, block_tol, settings_.angle_samples, &cd.target, &cd.block_rank);
+    cd.cone_distance = k == 3 ? std::max(0.0, mu * y0[0] - std::hypot(y0[1], y0[2])) / wslide : std::max(0.0, y0[0]);
+    res.trace_sum += cd.trace;
+    if (cd.block_rank == 0) ++res.determined;
+    if (cd.distance < res.distance) {
+      res.distance = cd.distance;
+      res.argmin = static_cast<int>(res.contacts.size());
+    }
+    if (cd.cone_distance < res.cone_distance) {
+      res.cone_distance = cd.cone_distance;
+      res.cone_argmin = static_cast<int>(res.contacts.size());
+    }
+    res.contacts.push_back(cd);
+    F.y0.push_back(y0);
+    if (settings_.keep_blocks) res.blocks.push_back(P);
+  }
+  res.seconds_blocks = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  info_ = Info::Success;
+  message_.clear();
+  return *this;
+}
+
+Eigen::VectorXd AdmissibleBoundaryDistance::minimizing_self_stress(int k) const {
+  if (!factor_ || info_ != Info::Success) throw Error("minimizing_self_stress: nothing computed");
+  const ContactBoundaryDistance& cd = result_.contacts.at(static_cast<std::size_t>(k));
+  const Factor& F = *factor_;
+  const int n = static_cast<int>(F.Aw.cols()), m = static_cast<int>(F.Aw.rows());
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(n);
+  if (cd.block_rank == 0 || !std::isfinite(cd.distance)) return Eigen::VectorXd();
+  // Rebuild P_cc and its pseudo-inverse, z = E_c W (p - y0).
+  const int first = F.contact_unknown[cd.contact];
+  const int kk = cd.unknowns;
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
+  Mat3d Pc = Mat3d::Zero();
+  for (int a = 0; a < kk; ++a) {
+    e.setZero();
+    e[first + a] = 1;
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(F.r);
+    const Eigen::VectorXd Ae = F.Aw * e;
+    for (int i = 0; i < m; ++i)
+      if (F.pos[i] >= 0) g[F.pos[i]] = Ae[i];
+    const Eigen::VectorXd xx = F.L.triangularView<Eigen::Lower>().solve(g);
+    const Eigen::VectorXd yy = F.R11.triangularView<Eigen::Upper>().solve(xx);
+    Eigen::VectorXd w = Eigen::VectorXd::Zero(m);
+    for (int q = 0; q < F.r; ++q) w[F.perm[q]] = yy[q];
+    const Eigen::VectorXd col = e - Eigen::VectorXd(F.Aw.transpose() * w);  // P e
+    for (int b = 0; b < kk; ++b) Pc(b, a) = col[first + b];
+  }
+  Eigen::SelfAdjointEigenSolver<Mat3d> es(0.5 * (Pc + Pc.transpose()));
+  Mat3d Wp = Mat3d::Zero();
+  for (int a = 0; a < 3; ++a)
+    if (es.eigenvalues()[a] > settings_.block_tolerance)
+      Wp += es.eigenvectors().col(a) * es.eigenvectors().col(a).transpose() / es.eigenvalues()[a];
+  Vec3d v = cd.target - F.y0.at(static_cast<std::size_t>(k));
+  for (int a = kk; a < 3; ++a) v[a] = 0;
+  const Vec3d zc = Wp * v;
+  for (int a = 0; a < kk; ++a) z[first + a] = zc[a];
+  // d = P z = z - A^T E_1 R11^-1 R11^-T E_1^T A z.
+  const Eigen::VectorXd Az = F.Aw * z;
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(F.r);
+  for (int i = 0; i < m; ++i)
+    if (F.pos[i] >= 0) g[F.pos[i]] = Az[i];
+  const Eigen::VectorXd xx = F.L.triangularView<Eigen::Lower>().solve(g);
+  const Eigen::VectorXd yy = F.R11.triangularView<Eigen::Upper>().solve(xx);
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(m);
+  for (int q = 0; q < F.r; ++q) w[F.perm[q]] = yy[q];
+  const Eigen::VectorXd dy = z - Eigen::VectorXd(F.Aw.transpose() * w);
+  // Weighted unknowns -> contact forces in G's rows.
+  Eigen::VectorXd d = Eigen::VectorXd::Zero(F.rows);
+  for (std::size_t c = 0; c < F.contact_unknown.size(); ++c) {
+    const int uf = F.contact_unknown[c];
+    if (uf < 0) continue;
+    const int row = F.row[c];
+    switch (F.status[c]) {
+      case ContactStatus::Sticking:
+        for (int a = 0; a < 3; ++a) d[row + a] = dy[uf + a];
+        break;
+      case ContactStatus::Frictionless: d[row] = dy[uf]; break;
+      case ContactStatus::Sliding: {
+        const double fn = dy[uf] / F.weight[uf];
+        d[row] = fn;
+        d[row + 1] = fn * F.mu * F.slip_t[c][0];
+        d[row + 2] = fn * F.mu * F.slip_t[c][1];
+        break;
+      }
+      case ContactStatus::Open: break;
+    }
+  }
+  return d;
+}
+
+nlohmann::json to_json(const BoundaryDistanceResult& r) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json("inf"); };
+  nlohmann::json j{{"rank", r.rank},
+                   {"h", r.h},
+                   {"contacts", r.contacts.size()},
+                   {"determined_contacts", r.determined},
+                   {"trace_sum", r.trace_sum},
+                   {"mean_fn", r.mean_fn},
+                   {"a2P", r.a2p},
+                   {"distance", num(r.distance)},
+                   {"distance_over_mean_fn", num(r.distance / r.mean_fn)},
+                   {"distance_over_a2P", num(r.distance / r.a2p)},
+                   {"cone_distance", num(r.cone_distance)},
+                   {"cone_distance_over_mean_fn", num(r.cone_distance / r.mean_fn)},
+                   {"seconds_qr", r.seconds_qr},
+                   {"seconds_blocks", r.seconds_blocks}};
+  if (r.argmin >= 0) {
+    const auto& c = r.contacts[r.argmin];
+    j["argmin"] = {{"network_contact", c.contact}, {"unknowns", c.unknowns}, {"block_rank", c.block_rank},
+                   {"trace", c.trace}, {"cone_distance_over_mean_fn", c.cone_distance / r.mean_fn}};
+  }
+  if (r.cone_argmin >= 0) {
+    const auto& c = r.contacts[r.cone_argmin];
+    j["cone_argmin"] = {{"network_contact", c.contact}, {"distance_over_mean_fn", num(c.distance / r.mean_fn)}};
+  }
+  // Ratio exact / per-contact over the contacts where both are finite and the latter > 0.
+  std::vector<double> ratio, dist;
+  for (const auto& c : r.contacts) {
+    if (std::isfinite(c.distance)) dist.push_back(c.distance / r.mean_fn);
+    if (std::isfinite(c.distance) && c.cone_distance > 0) ratio.push_back(c.distance / c.cone_distance);
+  }
+  auto stats = [](std::vector<double>& v) {
+    if (v.empty()) return nlohmann::json(nullptr);
+    std::sort(v.begin(), v.end());
+    double mean = 0;
+    for (double x : v) mean += x;
+    return nlohmann::json{{"min", v.front()}, {"median", v[v.size() / 2]}, {"mean", mean / double(v.size())},
+                          {"max", v.back()}};
+  };
+  j["per_contact_distance_over_mean_fn"] = stats(dist);
+  j["exact_over_cone_distance"] = stats(ratio);
+  return j;
 }
 
 }  // namespace qg::statics

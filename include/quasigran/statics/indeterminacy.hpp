@@ -22,6 +22,7 @@
 #include "quasigran/statics/rigidity.hpp"
 
 #include <Eigen/Core>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -118,5 +119,97 @@ struct Mobilization {
 };
 Mobilization mobilization(const Network& net, int bins = 20);
 nlohmann::json to_json(const Mobilization& m);
+
+// --- distance of the stored forces from the boundary of the admissible set -----------------------
+//
+// The admissible force states of the network (for its statuses) are
+//   F = { f : A f = f_ext,  f_c in K_c for every contact },
+// K_c the Coulomb cone {fn >= 0, |ft| <= mu fn} of a sticking contact, {fn >= 0} for a sliding
+// (its force fn (n + mu s) stays on the cone along the known slip) or frictionless one. The stored
+// forces f0 satisfy the equilibrium equations, so F - f0 lives in the self-stress space
+// null(A). The distance from f0 to the boundary of F, within the affine equilibrium subspace, is
+//   r = min_c r_c,  r_c = min { |d| : A d = 0, f0_c + d_c on the boundary of K_c },
+// with |d| the Euclidean norm of the contact-force vector (sum over contacts of |d_c|^2, a
+// sliding unknown fn counting fn sqrt(1 + mu^2), the length of its force). With P the orthogonal
+// projector onto the self-stresses and P_cc its diagonal block at c (3x3 or 1x1),
+//   r_c^2 = min over p on the boundary of K_c, p - f0_c in range(P_cc), of (p - f0_c)^T P_cc^+ (p - f0_c)
+// (the least-norm self-stress with block v at c is P E_c P_cc^+ v, of norm^2 v^T P_cc^+ v).
+// P_cc = 0: the force of c is the same in every admissible state (determined, r_c infinite).
+// Since the eigenvalues of P_cc are <= 1, r_c >= the Euclidean distance of f0_c from the
+// boundary of K_c, (mu fn - |ft|) / sqrt(1 + mu^2) for a sticking contact, with equality only
+// when the self-stress space holds a self-stress localised at c along the cone's normal.
+//
+// P_cc = I - (Q1)_c (Q1)_c^T with Q1 an orthonormal basis of range(A^T): from the rank-revealing
+// SuiteSparseQR factorization A^T E = Q R (the squeezed R: R11 = R(0:r, 0:r) upper triangular,
+// rank r as for the counts), Q1 = A^T E_1 R11^-1, so (Q1)_c^T = R11^-T (E_1^T A e_c): one sparse
+// triangular solve with a sparse right-hand side per contact (Gilbert-Peierls: only the reach of
+// the contact's DOFs in the graph of R11^T is touched). The columns of A are scaled first by the
+// force-norm weights above (a row scaling of A, as the torque rows' 1/d, does not change P).
+struct BoundaryDistanceSettings {
+  double rank_tolerance = -1;     // SuiteSparseQR tolerance (as IndeterminacySettings)
+  double block_tolerance = 1e-10; // eigenvalues of P_cc below this are zero (P's are 0 or 1)
+  int angle_samples = 256;        // scan of the cone boundary before the golden-section refinement
+  bool keep_blocks = false;       // keep every P_cc (tests)
+};
+
+struct ContactBoundaryDistance {
+  int contact = -1;        // network contact index (state_index: net.contacts[contact].state_index)
+  int unknowns = 0;        // 3 sticking, 1 sliding or frictionless
+  int block_rank = 0;      // rank of P_cc; 0: force determined, distance infinite
+  double trace = 0;        // tr P_cc: the contact's share of the self-stress space (sum over contacts = h)
+  double distance = 0;     // r_c [N], INFINITY when determined
+  double cone_distance = 0;// Euclidean distance of f0_c from the boundary of K_c [N]
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();  // the closest boundary point p (weighted unknowns)
+};
+
+struct BoundaryDistanceResult {
+  std::vector<ContactBoundaryDistance> contacts;  // force-carrying contacts, network order
+  std::vector<Eigen::Matrix3d> blocks;            // P_cc per entry of contacts (keep_blocks)
+  int rank = 0, h = 0;                            // rank of A and self-stress dimension
+  int argmin = -1;                                // index into contacts of the smallest r_c (-1: all infinite)
+  double distance = INFINITY;                     // r = min r_c [N]
+  double cone_distance = INFINITY;                // min over contacts of the per-contact distance [N]
+  int cone_argmin = -1;
+  int determined = 0;                             // contacts with P_cc = 0
+  double mean_fn = 0;                             // <fn> over the force-carrying contacts [N]
+  double a2p = 0;                                 // (mean diameter)^2 x mean contact pressure [N]
+  double trace_sum = 0;                           // sum of tr P_cc (= h up to round-off)
+  double seconds_qr = 0, seconds_blocks = 0;
+};
+nlohmann::json to_json(const BoundaryDistanceResult& r);
+
+class AdmissibleBoundaryDistance {
+ public:
+  enum class Info { Success, NotComputed, NumericalIssue };
+  AdmissibleBoundaryDistance() = default;
+  explicit AdmissibleBoundaryDistance(const BoundaryDistanceSettings& s) : settings_(s) {}
+  ~AdmissibleBoundaryDistance();
+  AdmissibleBoundaryDistance(const AdmissibleBoundaryDistance&) = delete;
+  AdmissibleBoundaryDistance& operator=(const AdmissibleBoundaryDistance&) = delete;
+  // The stored forces of net (fn, ft per contact) are f0.
+  AdmissibleBoundaryDistance& compute(const Network& net, const std::vector<Vec3>& slip = {});
+  Info info() const { return info_; }
+  const std::string& message() const { return message_; }
+  const BoundaryDistanceResult& result() const { return result_; }
+  // The least-norm self-stress d that takes contact entry k (index into result().contacts) to its
+  // closest boundary point, as contact forces in G's row layout (fn, ft.t1, ft.t2 per contact, a
+  // sliding contact's ft along its slip): f0 + d is the boundary point. Zero when determined.
+  Eigen::VectorXd minimizing_self_stress(int k) const;
+
+ private:
+  struct Factor;
+  BoundaryDistanceSettings settings_;
+  Info info_ = Info::NotComputed;
+  std::string message_;
+  BoundaryDistanceResult result_;
+  Factor* factor_ = nullptr;
+};
+
+// The point-to-boundary problem of one contact, in weighted unknown coordinates (exposed for the
+// tests): y0 inside the cone {y_0 >= 0, |(y_1, y_2)| <= mu y_0} (3 unknowns) or y0 > 0 (1
+// unknown), P the block P_cc; returns r_c (INFINITY when P has rank 0 or no boundary point is
+// reachable) and the closest boundary point in *target.
+double cone_boundary_distance(const Eigen::Vector3d& y0, const Eigen::Matrix3d& P, int unknowns, double mu,
+                              double block_tolerance, int samples, Eigen::Vector3d* target, int* block_rank);
 
 }  // namespace qg::statics

@@ -1,0 +1,82 @@
+#!/usr/bin/python3
+"""Table and figure: rigid-limit capacity against the static solver's end of regime I vs kappa.
+
+Usage: scripts/capacity_vs_static.py DIR [QUASIGRAN]
+DIR holds NAME.static.json / NAME.static.csv (quasigran static) and NAME.capacity.json
+(quasigran capacity --json), as scripts/capacity_vs_static.sh writes them. kappa and P come from
+`quasigran info STATE --json` (STATE: data/states/NAME.state or DIR/NAME.state).
+Prints a markdown table, writes DIR/capacity_vs_static.png and DIR/table.md.
+"""
+import csv
+import glob
+import json
+import os
+import subprocess
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def state_path(d, name):
+    for p in (os.path.join("data/states", name + ".state"), os.path.join(d, name + ".state")):
+        if os.path.exists(p):
+            return p
+    raise SystemExit("no state for " + name)
+
+
+def main():
+    d = sys.argv[1]
+    qg = sys.argv[2] if len(sys.argv) > 2 else "build/bin/quasigran"
+    rows = []
+    for sj in sorted(glob.glob(os.path.join(d, "*.static.json"))):
+        name = os.path.basename(sj)[: -len(".static.json")]
+        st = json.load(open(sj))
+        cj = os.path.join(d, name + ".capacity.json")
+        cap = json.load(open(cj)) if os.path.exists(cj) and os.path.getsize(cj) else {}
+        info = json.loads(subprocess.run([qg, "info", state_path(d, name), "--json"], check=True,
+                                         capture_output=True, text=True).stdout)
+        path = list(csv.DictReader(open(os.path.join(d, name + ".static.csv"))))
+        last = path[-1]
+        rows.append(dict(name=name, P=info["pressure"], kappa=info["kappa"], z_star=info["coordination"]["z_star"],
+                         q_static=st.get("q_over_P_end", float("nan")), reason=st.get("reason", "?"),
+                         end=st.get("end", "?"), eps_a=float(last["eps_a"]), n_sliding=int(last["n_sliding"]),
+                         n_open=int(last["n_open"]), increments=len(path) - 1, seconds=st.get("seconds", float("nan")),
+                         q_cap=cap.get("q_over_p", float("nan")), q_cap_ub=cap.get("upper_bound", float("nan")),
+                         cap_status=cap.get("status", "missing")))
+    rows.sort(key=lambda r: r["kappa"])
+    lines = ["| state | P (Pa) | kappa | z* | static end q/P | reason | eps_a at end | sliding / open at end |"
+             " capacity q/P (dual bound) | static / capacity | static s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        ratio = r["q_static"] / r["q_cap"] if r["q_cap"] == r["q_cap"] and r["q_cap"] else float("nan")
+        lines.append(f"| {r['name']} | {r['P']:.4g} | {r['kappa']:.0f} | {r['z_star']:.3f} | {r['q_static']:.4f} |"
+                     f" {r['reason']} | {r['eps_a']:.3e} | {r['n_sliding']} / {r['n_open']} |"
+                     f" {r['q_cap']:.4f} ({r['q_cap_ub']:.4f}) | {ratio:.3f} | {r['seconds']:.0f} |")
+    table = "\n".join(lines)
+    print(table)
+    open(os.path.join(d, "table.md"), "w").write(table + "\n")
+
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    k = [r["kappa"] for r in rows]
+    ax[0].semilogx(k, [r["q_cap"] for r in rows], "o-", label="rigid capacity (Ipopt, certified)")
+    ax[0].semilogx(k, [r["q_static"] for r in rows], "s-", label="static solver: end of regime I")
+    for r in rows:
+        ax[0].annotate(r["name"].split("-")[-1] + " Pa", (r["kappa"], r["q_static"]), fontsize=7,
+                       textcoords="offset points", xytext=(3, -10))
+    ax[0].set_xlabel("kappa = (E/(1-nu^2)/P)^(2/3)")
+    ax[0].set_ylabel("q/P")
+    ax[0].legend(fontsize=8)
+    ax[0].set_title("500-grain A states (seed 1)")
+    ax[1].semilogx(k, [r["q_static"] / r["q_cap"] for r in rows], "o-")
+    ax[1].axhline(1, color="gray", lw=0.8)
+    ax[1].set_xlabel("kappa")
+    ax[1].set_ylabel("static end / rigid capacity")
+    fig.tight_layout()
+    fig.savefig(os.path.join(d, "capacity_vs_static.png"), dpi=120)
+
+
+if __name__ == "__main__":
+    main()

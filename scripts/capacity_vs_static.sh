@@ -1,0 +1,54 @@
+#!/bin/bash
+# Rigid-limit capacity (quasigran capacity) against the static solver's end of regime I
+# (quasigran static, stress-controlled triaxial path to "no equilibrium") for the 500-grain A
+# states, and two stiffer ones (kappa up): A-1-10000 decompressed with mu = 0 (protocol A's
+# assembly friction) to 1 kPa and 100 Pa. One job at a time, OMP_NUM_THREADS=1. Finished runs are
+# kept (delete results/capacity_vs_static/ to redo). Then the table and the figure:
+#   scripts/capacity_vs_static.py results/capacity_vs_static  (markdown table, capacity_vs_static.png)
+# Usage: scripts/capacity_vs_static.sh [QUASIGRAN]    (default build/bin/quasigran)
+# docs/indeterminacy.md, "Capacity against the static solver's end of regime I", has the numbers.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+QG=${1:-build/bin/quasigran}
+OUT=results/capacity_vs_static
+mkdir -p "$OUT"
+export OMP_NUM_THREADS=1
+DQ=${DQ:-0.02}
+QMAX=${QMAX:-2.5}
+
+# Stiffer states: decompress A-1-10000 (mu = 0 during the decompression, as protocol A's
+# assembly; the written state carries mu = 0.3 and ft = 0, as A-1-10000 itself).
+lowp() {  # NAME PRESSURE FROM
+  local name=$1 p=$2 from=$3
+  [ -f "$OUT/$name.state" ] && return 0
+  echo "== compress $from -> $name ($p Pa)"
+  /usr/bin/time -f "%e s" "$QG" compress "$from" --pressure "$p" --mu 0 --out "$OUT/$name.state" > "$OUT/$name.compress.log" 2>&1 \
+    || { echo "compress to $p Pa failed (see $OUT/$name.compress.log)"; return 1; }
+}
+
+static_run() {  # STATE NAME
+  local state=$1 name=$2
+  [ -f "$OUT/$name.static.json" ] && return 0
+  echo "== static $name (dq $DQ, q-max $QMAX)"
+  /usr/bin/time -f "%e s" "$QG" static "$state" --path triaxial --q-max "$QMAX" --dq "$DQ" \
+    --out "$OUT/$name.static.csv" > "$OUT/$name.static.log" 2>&1 || true   # exit 2: stopped before q-max
+  tail -3 "$OUT/$name.static.log"
+}
+
+capacity_run() {  # STATE NAME
+  local state=$1 name=$2
+  [ -f "$OUT/$name.capacity.json" ] && return 0
+  echo "== capacity $name"
+  "$QG" capacity "$state" --json > "$OUT/$name.capacity.json.tmp" 2> "$OUT/$name.capacity.log" || true
+  mv "$OUT/$name.capacity.json.tmp" "$OUT/$name.capacity.json"
+}
+
+for p in 1e+06 316000 100000 31600 10000; do
+  static_run data/states/A-1-$p.state A-1-$p
+done
+lowp A-1-1000 1000 data/states/A-1-10000.state
+lowp A-1-100 100 "$OUT/A-1-1000.state"
+for n in A-1-1000 A-1-100; do static_run "$OUT/$n.state" $n; done
+for p in 1e+06 316000 100000 31600 10000; do capacity_run data/states/A-1-$p.state A-1-$p; done
+for n in A-1-1000 A-1-100; do capacity_run "$OUT/$n.state" $n; done
+"$(dirname "$0")/capacity_vs_static.py" "$OUT"
