@@ -157,7 +157,9 @@ TEST(BoundaryDistance, SimpleCubicFrictionlessClosedForm) {
   for (const int n : {3, 4}) {
     for (const auto strains : {StrainDofs::None, StrainDofs::Diagonal}) {
       const Network net = test::make_network(test::simple_cubic(n), 0.0, strains);
-      AdmissibleBoundaryDistance bd;
+      BoundaryDistanceSettings bs;
+      bs.all_contacts = true;
+      AdmissibleBoundaryDistance bd(bs);
       const auto& r = distance_of(bd, net);
       const double n3 = double(n) * n * n;
       const double pcc = strains == StrainDofs::None ? 1.0 / n : (n * n - 1.0) / n3;
@@ -196,7 +198,9 @@ TEST(BoundaryDistance, IsostaticClustersAreDetermined) {
   for (const double mu : {0.0, 0.3})
     for (const auto& g : {test::tetrahedron(), test::triangle(), test::chain(4)}) {
       const Network net = test::make_network(g, mu, StrainDofs::None);
-      AdmissibleBoundaryDistance bd;
+      BoundaryDistanceSettings bs;
+      bs.all_contacts = true;
+      AdmissibleBoundaryDistance bd(bs);
       const auto& r = distance_of(bd, net);
       EXPECT_EQ(r.h, 0);
       EXPECT_EQ(r.determined, static_cast<int>(net.contacts.size()));
@@ -223,6 +227,7 @@ TEST(BoundaryDistance, PackingBlocksMatchDenseSvd) {
     }
     BoundaryDistanceSettings bs;
     bs.keep_blocks = true;
+    bs.all_contacts = true;
     AdmissibleBoundaryDistance bd(bs);
     const auto& r = distance_of(bd, net, slip);
     // Dense: weighted A (a sliding unknown fn counts |f| = fn sqrt(1 + mu^2)), thin SVD, P = I - V_r V_r^T.
@@ -324,8 +329,18 @@ TEST(BoundaryDistance, MinimumIsAttainedAfterRandomPerturbation) {
 TEST(BoundaryDistance, ShippedAState) {
   const State s = read_state(data("states/A-1-100000.state"));
   const Network net = extract_network(s, NetworkSettings{StrainDofs::Diagonal, false});
-  AdmissibleBoundaryDistance bd;
+  BoundaryDistanceSettings bs;
+  bs.all_contacts = true;
+  AdmissibleBoundaryDistance bd(bs);
   const auto& r = distance_of(bd, net);
+  // The pruned evaluation (by increasing cone distance, stopped by the lower bound) finds the same
+  // minimum, at the same contact, from far fewer contacts.
+  AdmissibleBoundaryDistance pruned;
+  const auto& rp = distance_of(pruned, net);
+  EXPECT_EQ(rp.distance, r.distance);
+  EXPECT_EQ(rp.contacts[rp.argmin].contact, r.contacts[r.argmin].contact);
+  EXPECT_LT(rp.contacts.size(), r.contacts.size() / 10);
+  EXPECT_EQ(rp.carrying, static_cast<int>(r.contacts.size()));
   ForceIndeterminacy fi;
   fi.compute(net);
   EXPECT_EQ(r.rank, fi.counts().rank);

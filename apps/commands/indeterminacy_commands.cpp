@@ -27,7 +27,7 @@ struct IndeterminacyArgs {
   std::string csv, mobilization_out;
   double tol = -1;
   int bins = 20;
-  bool as_json = false, all_sticking = false, no_distance = false;
+  bool as_json = false, all_sticking = false, no_distance = false, all_contacts = false;
   double block_tol = 1e-10;
 };
 
@@ -57,6 +57,7 @@ json analyse(const std::string& path, const std::string& statuses, const Indeter
     BoundaryDistanceSettings bs;
     bs.rank_tolerance = a.tol;
     bs.block_tolerance = a.block_tol;
+    bs.all_contacts = a.all_contacts;
     AdmissibleBoundaryDistance bd(bs);
     bd.compute(net, slip);
     if (bd.info() != AdmissibleBoundaryDistance::Info::Success) throw Error(path + ": boundary distance: " + bd.message());
@@ -80,7 +81,7 @@ json analyse(const std::string& path, const std::string& statuses, const Indeter
       b["argmin"]["self_stress_max_contact_change_over_mean_fn"] = dmax / r.mean_fn;
       b["argmin"]["self_stress_participation"] = sum4 > 0 ? sum2 * sum2 / sum4 : 0.0;
     }
-    if (r.cone_argmin >= 0) b["cone_argmin"]["state_contact"] = net.contacts[r.contacts[r.cone_argmin].contact].state_index;
+    if (b.contains("cone_argmin")) b["cone_argmin"]["state_contact"] = net.contacts[r.cone_contact].state_index;
     j["boundary_distance"] = b;
   }
   return j;
@@ -115,10 +116,10 @@ void print_text(const json& j) {
       return std::string(buf);
     };
     std::printf("  distance to the admissible boundary: %s <FN> (%s a^2 P); per-contact cone distance %s <FN>;"
-                " %d of %zu contacts determined (P_cc = 0)  (%.2f s QR + %.2f s blocks)\n",
+                " %d of %zu evaluated contacts (of %d) determined (P_cc = 0)  (%.2f s QR + %.2f s blocks)\n",
                 str(b["distance_over_mean_fn"]).c_str(), str(b["distance_over_a2P"]).c_str(),
                 str(b["cone_distance_over_mean_fn"]).c_str(), b["determined_contacts"].get<int>(),
-                b["contacts"].get<std::size_t>(), b["seconds_qr"].get<double>(), b["seconds_blocks"].get<double>());
+                b["evaluated_contacts"].get<std::size_t>(), b["contacts"].get<int>(), b["seconds_qr"].get<double>(), b["seconds_blocks"].get<double>());
     if (b.contains("argmin"))
       std::printf("    at contact %d (%s, mobilization %.4f, tr P_cc %.4f, its cone distance %.4g <FN>); the self-stress"
                   " spreads over ~%.0f contacts, largest change %.3g <FN>\n",
@@ -179,6 +180,8 @@ Command add_indeterminacy_command(CLI::App& app) {
                   "write the mobilization histograms (JSON; plot with scripts/plot_mobilization.py)");
   cmd->add_flag("--no-distance", a->no_distance,
                 "skip the distance of the forces from the boundary of the admissible set (a second QR)");
+  cmd->add_flag("--all-contacts", a->all_contacts,
+                "evaluate the distance at every contact (statistics; default: only until the exact minimum is certain)");
   cmd->add_option("--block-tol", a->block_tol,
                   "eigenvalues of a contact's self-stress projector block below this count as zero")
       ->check(CLI::Range(1e-16, 1e-2));

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -462,9 +464,9 @@ double cone_boundary_distance(const Vec3d& y0, const Mat3d& P, int unknowns, dou
 struct AdmissibleBoundaryDistance::Factor {
   SparseMatrix Aw;                    // weighted equilibrium matrix, dofs x unknowns
   std::vector<double> weight;         // per unknown
-  std::vector<int> perm;              // E: column k of R is dof perm[k]
+  std::vector<int> perm;              // the DOF of live column k of R (k < r)
   std::vector<int> pos;               // inverse of perm restricted to k < r, -1 otherwise
-  SparseMatrix R11, L;                // r x r upper triangular and its transpose
+  SparseMatrix R11, L;                // R(:, live): r x r upper triangular, and its transpose
   std::vector<int> contact_unknown;   // per network contact: first unknown (-1 open)
   int r = 0;
   // What minimizing_self_stress needs of the network.
@@ -524,17 +526,41 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
   if (carrying) res.mean_fn /= double(carrying);
   if (net.volume > 0) res.a2p = net.mean_diameter * net.mean_diameter * sum_fr / (3 * net.volume);
 
-  // QR of A^T (unknowns x dofs).
+  // QR of A^T (unknowns x dofs), its columns (the DOFs) in a fill-reducing order of A A^T from
+  // CAMD with the strain DOFs constrained last: every contact touches them, and a strain column
+  // early in R would put most of R in every contact's reach.
   const auto t0 = std::chrono::steady_clock::now();
-  LongSparse At(SparseMatrix(F.Aw.transpose()));
+  CholmodCommon common;
+  std::vector<SuiteSparse_long> order(static_cast<std::size_t>(m));
+  for (int i = 0; i < m; ++i) order[i] = i;
+  if (m > 0 && n > 0) {
+    LongSparse Al(F.Aw);
+    Al.makeCompressed();
+    cholmod_sparse Av = view(Al);
+    std::vector<SuiteSparse_long> cmember(static_cast<std::size_t>(m), 0);
+    for (int i = net.dofs.grain_dofs(); i < m; ++i) cmember[i] = 1;
+    if (!cholmod_l_camd(&Av, nullptr, 0, cmember.data(), order.data(), &common.cc)) {
+      info_ = Info::NumericalIssue;
+      message_ = "CAMD ordering failed (CHOLMOD status " + std::to_string(common.cc.status) + ")";
+      return *this;
+    }
+  }
+  std::vector<int> inv_order(static_cast<std::size_t>(m));
+  for (int k = 0; k < m; ++k) inv_order[order[k]] = k;
+  std::vector<Eigen::Triplet<double>> tat;
+  tat.reserve(static_cast<std::size_t>(F.Aw.nonZeros()));
+  for (int col = 0; col < F.Aw.outerSize(); ++col)
+    for (SparseMatrix::InnerIterator it(F.Aw, col); it; ++it) tat.emplace_back(col, inv_order[it.row()], it.value());
+  SparseMatrix Atp(n, m);
+  Atp.setFromTriplets(tat.begin(), tat.end());
+  LongSparse At(Atp);
   At.makeCompressed();
   cholmod_sparse Ac = view(At);
-  CholmodCommon common;
   cholmod_sparse* R = nullptr;
   SuiteSparse_long* E = nullptr;
   const SuiteSparse_long rank =
       n == 0 || m == 0 ? 0
-                       : SuiteSparseQR<double>(SPQR_ORDERING_DEFAULT,
+                       : SuiteSparseQR<double>(SPQR_ORDERING_FIXED,
                                                settings_.rank_tolerance < 0 ? SPQR_DEFAULT_TOL : settings_.rank_tolerance,
                                                0, &Ac, &R, &E, &common.cc);
   if (rank < 0 || common.cc.status < CHOLMOD_OK) {
@@ -547,32 +573,46 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
   F.r = static_cast<int>(rank);
   res.rank = F.r;
   res.h = n - F.r;
-  F.perm.resize(static_cast<std::size_t>(m));
-  for (int k = 0; k < m; ++k) F.perm[k] = E ? static_cast<int>(E[k]) : k;
+  // R (r x m) is in staircase form: the live (pivot) column of row k is the first column whose
+  // last non-zero is in row k; the other columns are dead (dependent within the tolerance).
+  // R11 = R(:, live) is upper triangular with a non-zero diagonal and A^T E_live = Q R11, so
+  // Q1 = A^T E_live R11^-1 (E_live: the DOFs of the live columns).
+  F.perm.clear();
   F.pos.assign(static_cast<std::size_t>(m), -1);
-  for (int k = 0; k < F.r; ++k) F.pos[F.perm[k]] = k;
-  // R11: the first r columns of the squeezed R, checked upper triangular with a non-zero diagonal.
   std::vector<Eigen::Triplet<double>> trip;
   bool squeezed = true;
   if (R) {
     const auto* Rp = static_cast<const SuiteSparse_long*>(R->p);
     const auto* Ri = static_cast<const SuiteSparse_long*>(R->i);
     const auto* Rx = static_cast<const double*>(R->x);
-    for (int k = 0; k < F.r; ++k) {
+    for (int j = 0; j < m && squeezed; ++j) {
+      SuiteSparse_long bottom = -1;
       double diag = 0;
-      for (SuiteSparse_long p = Rp[k]; p < Rp[k + 1]; ++p) {
-        if (Ri[p] > k && Rx[p] != 0) squeezed = false;
-        if (Ri[p] == k) diag = Rx[p];
-        if (Ri[p] <= k && Rx[p] != 0) trip.emplace_back(static_cast<int>(Ri[p]), k, Rx[p]);
+      for (SuiteSparse_long p = Rp[j]; p < Rp[j + 1]; ++p)
+        if (Rx[p] != 0 && Ri[p] > bottom) {
+          bottom = Ri[p];
+          diag = Rx[p];
+        }
+      const int live = static_cast<int>(F.perm.size());
+      if (bottom < live) continue;  // dead column
+      if (bottom > live || live >= F.r) {
+        squeezed = false;
+        break;
       }
+      const int dof = static_cast<int>(order[E ? E[j] : j]);
+      F.pos[dof] = live;
+      F.perm.push_back(dof);
       if (diag == 0) squeezed = false;
+      for (SuiteSparse_long p = Rp[j]; p < Rp[j + 1]; ++p)
+        if (Rx[p] != 0) trip.emplace_back(static_cast<int>(Ri[p]), live, Rx[p]);
     }
+    if (static_cast<int>(F.perm.size()) != F.r) squeezed = false;
   }
   if (R) cholmod_l_free_sparse(&R, &common.cc);
   if (E) cholmod_l_free(static_cast<size_t>(m), sizeof(SuiteSparse_long), E, &common.cc);
   if (!squeezed) {
     info_ = Info::NumericalIssue;
-    message_ = "SuiteSparseQR's R(0:r, 0:r) is not upper triangular with a non-zero diagonal";
+    message_ = "SuiteSparseQR's R is not in staircase form with " + std::to_string(F.r) + " pivots";
     return *this;
   }
   F.R11.resize(F.r, F.r);
@@ -598,11 +638,36 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
   pstack.reserve(1024);
   post.reserve(1024);
   const double block_tol = settings_.block_tolerance;
+  std::size_t reach_total = 0;
   res.distance = INFINITY;
   res.cone_distance = INFINITY;
+  // f0_c in weighted unknowns and the per-contact cone distance of every force-carrying contact;
+  // then the exact r_c in increasing order of the cone distance, which bounds it from below:
+  // once the cone distance reaches the best r_c so far, no later contact can beat it (exact
+  // minimum; settings_.all_contacts evaluates every contact anyway).
+  std::vector<std::pair<double, int>> queue;
+  std::vector<Vec3d> y0s(net.contacts.size(), Vec3d::Zero());
   for (std::size_t c = 0; c < net.contacts.size(); ++c) {
     const NetworkContact& nc = net.contacts[c];
     if (nc.status == ContactStatus::Open) continue;
+    Vec3d y = Vec3d::Zero();
+    if (nc.status == ContactStatus::Sticking) y = Vec3d(nc.fn, nc.ft.dot(nc.t1), nc.ft.dot(nc.t2));
+    else y[0] = F.weight[u.first[c]] * nc.fn;
+    y0s[c] = y;
+    const double cone = nc.status == ContactStatus::Sticking ? std::max(0.0, mu * y[0] - std::hypot(y[1], y[2])) / wslide
+                                                             : std::max(0.0, y[0]);
+    queue.emplace_back(cone, static_cast<int>(c));
+    if (cone < res.cone_distance) {
+      res.cone_distance = cone;
+      res.cone_contact = static_cast<int>(c);
+    }
+  }
+  std::sort(queue.begin(), queue.end());
+  res.carrying = static_cast<int>(queue.size());
+  for (const auto& [cone, ci] : queue) {
+    if (!settings_.all_contacts && cone >= res.distance) break;
+    const auto c = static_cast<std::size_t>(ci);
+    const NetworkContact& nc = net.contacts[c];
     const int first = u.first[c];
     const int k = nc.status == ContactStatus::Sticking ? 3 : 1;
     // Reach of the contact's DOFs in the graph of L (topological order = reverse postorder).
@@ -638,6 +703,7 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
           }
         }
       }
+    reach_total += post.size();
     Mat3d XtX = Mat3d::Zero();
     for (auto it = post.rbegin(); it != post.rend(); ++it) {
       const int j = *it;
@@ -656,31 +722,27 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
       for (int a = 0; a < 3; ++a) x[3 * static_cast<std::size_t>(j) + a] = 0;
     Mat3d P = Mat3d::Zero();
     P.topLeftCorner(k, k) = Mat3d::Identity().topLeftCorner(k, k) - XtX.topLeftCorner(k, k);
-    // f0 in weighted unknowns.
-    Vec3d y0 = Vec3d::Zero();
-    if (k == 3) y0 = Vec3d(nc.fn, nc.ft.dot(nc.t1), nc.ft.dot(nc.t2));
-    else y0[0] = F.weight[first] * nc.fn;
+    const Vec3d y0 = y0s[c];
     ContactBoundaryDistance cd;
     cd.contact = id;
     cd.unknowns = k;
     cd.trace = P.trace();
     cd.distance = cone_boundary_distance(y0, P, k, mu, block_tol, settings_.angle_samples, &cd.target, &cd.block_rank);
-    cd.cone_distance = k == 3 ? std::max(0.0, mu * y0[0] - std::hypot(y0[1], y0[2])) / wslide : std::max(0.0, y0[0]);
+    cd.cone_distance = cone;
     res.trace_sum += cd.trace;
     if (cd.block_rank == 0) ++res.determined;
     if (cd.distance < res.distance) {
       res.distance = cd.distance;
       res.argmin = static_cast<int>(res.contacts.size());
     }
-    if (cd.cone_distance < res.cone_distance) {
-      res.cone_distance = cd.cone_distance;
-      res.cone_argmin = static_cast<int>(res.contacts.size());
-    }
     res.contacts.push_back(cd);
     F.y0.push_back(y0);
     if (settings_.keep_blocks) res.blocks.push_back(P);
   }
   res.seconds_blocks = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  if (std::getenv("QG_DEBUG_REACH"))
+    std::fprintf(stderr, "R: %d x %d, nnz %ld, mean reach %.1f\n", F.r, F.r, long(F.L.nonZeros()),
+                 double(reach_total) / double(std::max<std::size_t>(1, res.contacts.size())));
   info_ = Info::Success;
   message_.clear();
   return *this;
@@ -759,7 +821,8 @@ nlohmann::json to_json(const BoundaryDistanceResult& r) {
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json("inf"); };
   nlohmann::json j{{"rank", r.rank},
                    {"h", r.h},
-                   {"contacts", r.contacts.size()},
+                   {"contacts", r.carrying},
+                   {"evaluated_contacts", r.contacts.size()},
                    {"determined_contacts", r.determined},
                    {"trace_sum", r.trace_sum},
                    {"mean_fn", r.mean_fn},
@@ -776,10 +839,9 @@ nlohmann::json to_json(const BoundaryDistanceResult& r) {
     j["argmin"] = {{"network_contact", c.contact}, {"unknowns", c.unknowns}, {"block_rank", c.block_rank},
                    {"trace", c.trace}, {"cone_distance_over_mean_fn", c.cone_distance / r.mean_fn}};
   }
-  if (r.cone_argmin >= 0) {
-    const auto& c = r.contacts[r.cone_argmin];
-    j["cone_argmin"] = {{"network_contact", c.contact}, {"distance_over_mean_fn", num(c.distance / r.mean_fn)}};
-  }
+  if (r.cone_contact >= 0 && !r.contacts.empty() && r.contacts[0].contact == r.cone_contact)
+    j["cone_argmin"] = {{"network_contact", r.cone_contact},
+                        {"distance_over_mean_fn", num(r.contacts[0].distance / r.mean_fn)}};
   // Ratio exact / per-contact over the contacts where both are finite and the latter > 0.
   std::vector<double> ratio, dist;
   for (const auto& c : r.contacts) {

@@ -150,6 +150,10 @@ struct BoundaryDistanceSettings {
   double block_tolerance = 1e-10; // eigenvalues of P_cc below this are zero (P's are 0 or 1)
   int angle_samples = 256;        // scan of the cone boundary before the golden-section refinement
   bool keep_blocks = false;       // keep every P_cc (tests)
+  // false: evaluate r_c in increasing order of the per-contact cone distance (a lower bound on
+  // r_c) and stop when that bound reaches the best r_c: the exact minimum at a fraction of the
+  // cost. true: every force-carrying contact (statistics of r_c).
+  bool all_contacts = false;
 };
 
 struct ContactBoundaryDistance {
@@ -163,14 +167,15 @@ struct ContactBoundaryDistance {
 };
 
 struct BoundaryDistanceResult {
-  std::vector<ContactBoundaryDistance> contacts;  // force-carrying contacts, network order
+  std::vector<ContactBoundaryDistance> contacts;  // evaluated contacts, by increasing cone distance
   std::vector<Eigen::Matrix3d> blocks;            // P_cc per entry of contacts (keep_blocks)
   int rank = 0, h = 0;                            // rank of A and self-stress dimension
   int argmin = -1;                                // index into contacts of the smallest r_c (-1: all infinite)
   double distance = INFINITY;                     // r = min r_c [N]
   double cone_distance = INFINITY;                // min over contacts of the per-contact distance [N]
-  int cone_argmin = -1;
-  int determined = 0;                             // contacts with P_cc = 0
+  int cone_contact = -1;                          // network contact of that minimum
+  int carrying = 0;                               // force-carrying contacts (contacts.size() <= carrying)
+  int determined = 0;                             // evaluated contacts with P_cc = 0
   double mean_fn = 0;                             // <fn> over the force-carrying contacts [N]
   double a2p = 0;                                 // (mean diameter)^2 x mean contact pressure [N]
   double trace_sum = 0;                           // sum of tr P_cc (= h up to round-off)
