@@ -45,21 +45,22 @@ def main():
                          end=st.get("end", "?"), eps_a=float(last["eps_a"]), n_sliding=int(last["n_sliding"]),
                          n_open=int(last["n_open"]), increments=len(path) - 1, seconds=st.get("seconds", float("nan")),
                          q_cap=cap.get("q_over_p", float("nan")), q_cap_ub=cap.get("upper_bound", float("nan")),
-                         cap_status=cap.get("status", "missing")))
+                         cap_status=cap.get("status", "missing"),
+                         curve=([float(x["eps_a"]) for x in path], [float(x["q_over_P"]) for x in path])))
     rows.sort(key=lambda r: r["kappa"])
-    lines = ["| state | P (Pa) | kappa | z* | static end q/P | reason | eps_a at end | sliding / open at end |"
+    lines = ["| state | P (Pa) | kappa | z* | static end q/P | end | eps_a at end | sliding / open at end |"
              " capacity q/P (dual bound) | static / capacity | static s |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ratio = r["q_static"] / r["q_cap"] if r["q_cap"] == r["q_cap"] and r["q_cap"] else float("nan")
         lines.append(f"| {r['name']} | {r['P']:.4g} | {r['kappa']:.0f} | {r['z_star']:.3f} | {r['q_static']:.4f} |"
-                     f" {r['reason']} | {r['eps_a']:.3e} | {r['n_sliding']} / {r['n_open']} |"
+                     f" {r['end']} | {r['eps_a']:.3e} | {r['n_sliding']} / {r['n_open']} |"
                      f" {r['q_cap']:.4f} ({r['q_cap_ub']:.4f}) | {ratio:.3f} | {r['seconds']:.0f} |")
     table = "\n".join(lines)
     print(table)
     open(os.path.join(d, "table.md"), "w").write(table + "\n")
 
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
     k = [r["kappa"] for r in rows]
     ax[0].semilogx(k, [r["q_cap"] for r in rows], "o-", label="rigid capacity (Ipopt, certified)")
     ax[0].semilogx(k, [r["q_static"] for r in rows], "s-", label="static solver: end of regime I")
@@ -74,6 +75,14 @@ def main():
     ax[1].axhline(1, color="gray", lw=0.8)
     ax[1].set_xlabel("kappa")
     ax[1].set_ylabel("static end / rigid capacity")
+    for r in rows:
+        e, q = r["curve"]
+        line, = ax[2].plot([x * r["kappa"] for x in e], q, lw=1, label=f"{r['name']} (kappa {r['kappa']:.3g})")
+        if r["q_cap"] == r["q_cap"]:
+            ax[2].axhline(r["q_cap"], color=line.get_color(), lw=0.6, ls="--")
+    ax[2].set_xlabel("kappa x eps_a")
+    ax[2].set_ylabel("q/P (static path; dashed: rigid capacity)")
+    ax[2].legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(os.path.join(d, "capacity_vs_static.png"), dpi=120)
 

@@ -18,12 +18,13 @@ QMAX=${QMAX:-2.5}
 
 # Stiffer states: decompress A-1-10000 (mu = 0 during the decompression, as protocol A's
 # assembly; the written state carries mu = 0.3 and ft = 0, as A-1-10000 itself).
-lowp() {  # NAME PRESSURE FROM
+lowp() {  # NAME PRESSURE FROM: 0 when the state exists
   local name=$1 p=$2 from=$3
   [ -f "$OUT/$name.state" ] && return 0
+  [ -f "$from" ] || return 1
   echo "== compress $from -> $name ($p Pa)"
   /usr/bin/time -f "%e s" "$QG" compress "$from" --pressure "$p" --mu 0 --out "$OUT/$name.state" > "$OUT/$name.compress.log" 2>&1 \
-    || { echo "compress to $p Pa failed (see $OUT/$name.compress.log)"; return 1; }
+    || { echo "compress to $p Pa did not finish (see $OUT/$name.compress.log)"; return 1; }
 }
 
 static_run() {  # STATE NAME
@@ -46,9 +47,16 @@ capacity_run() {  # STATE NAME
 for p in 1e+06 316000 100000 31600 10000; do
   static_run data/states/A-1-$p.state A-1-$p
 done
-lowp A-1-1000 1000 data/states/A-1-10000.state
-lowp A-1-100 100 "$OUT/A-1-1000.state"
-for n in A-1-1000 A-1-100; do static_run "$OUT/$n.state" $n; done
-for p in 1e+06 316000 100000 31600 10000; do capacity_run data/states/A-1-$p.state A-1-$p; done
-for n in A-1-1000 A-1-100; do capacity_run "$OUT/$n.state" $n; done
-"$(dirname "$0")/capacity_vs_static.py" "$OUT"
+# Stiffest first (the rigid-limit question), then the capacities of the shipped states, then 100 Pa.
+have1k=0
+if lowp A-1-1000 1000 data/states/A-1-10000.state; then
+  have1k=1
+  static_run "$OUT/A-1-1000.state" A-1-1000
+  capacity_run "$OUT/A-1-1000.state" A-1-1000
+fi
+for p in 10000 31600 100000 316000 1e+06; do capacity_run data/states/A-1-$p.state A-1-$p; done
+if [ $have1k = 1 ] && lowp A-1-100 100 "$OUT/A-1-1000.state"; then
+  static_run "$OUT/A-1-100.state" A-1-100
+  capacity_run "$OUT/A-1-100.state" A-1-100
+fi
+scripts/capacity_vs_static.py "$OUT" "$QG"

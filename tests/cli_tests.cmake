@@ -47,6 +47,7 @@ qg_cli_error(indet_statuses_slip "statuses_bad_slip.txt:1: expected 'sliding' or
 qg_cli_error(indet_statuses_count "--statuses: 1 files for 2 states" indeterminacy ${QG_A} ${QG_A} --statuses ${QG_BAD}/statuses_short.txt)
 qg_cli_error(indet_stress_rows "stress-rows" indeterminacy ${QG_A} --stress-rows some)
 qg_cli_error(indet_unknown_option "--frobnicate" indeterminacy ${QG_A} --frobnicate)
+qg_cli_error(indet_block_tol "block-tol" indeterminacy ${QG_A} --block-tol 5)
 qg_cli_error(capacity_missing_state "missing file|no such file" capacity ${QG_BAD}/does_not_exist.state)
 qg_cli_error(capacity_negative_pressure "pressure" capacity ${QG_A} --pressure -5)
 qg_cli_error(capacity_unknown_option "--frobnicate" capacity ${QG_A} --frobnicate)
