@@ -7,8 +7,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -740,9 +738,8 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
     if (settings_.keep_blocks) res.blocks.push_back(P);
   }
   res.seconds_blocks = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  if (std::getenv("QG_DEBUG_REACH"))
-    std::fprintf(stderr, "R: %d x %d, nnz %ld, mean reach %.1f\n", F.r, F.r, long(F.L.nonZeros()),
-                 double(reach_total) / double(std::max<std::size_t>(1, res.contacts.size())));
+  res.factor_nonzeros = static_cast<long>(F.L.nonZeros());
+  res.mean_reach = res.contacts.empty() ? 0 : double(reach_total) / double(res.contacts.size());
   info_ = Info::Success;
   message_.clear();
   return *this;
@@ -833,6 +830,8 @@ nlohmann::json to_json(const BoundaryDistanceResult& r) {
                    {"cone_distance", num(r.cone_distance)},
                    {"cone_distance_over_mean_fn", num(r.cone_distance / r.mean_fn)},
                    {"seconds_qr", r.seconds_qr},
+                   {"factor_nonzeros", r.factor_nonzeros},
+                   {"mean_reach", r.mean_reach},
                    {"seconds_blocks", r.seconds_blocks}};
   if (r.argmin >= 0) {
     const auto& c = r.contacts[r.argmin];

@@ -180,6 +180,8 @@ struct BoundaryDistanceResult {
   double a2p = 0;                                 // (mean diameter)^2 x mean contact pressure [N]
   double trace_sum = 0;                           // sum of tr P_cc (= h up to round-off)
   double seconds_qr = 0, seconds_blocks = 0;
+  long factor_nonzeros = 0;                       // nnz of R11
+  double mean_reach = 0;                          // mean number of R11 columns a contact's solve touches
 };
 nlohmann::json to_json(const BoundaryDistanceResult& r);
 
