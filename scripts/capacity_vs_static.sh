@@ -16,15 +16,21 @@ export OMP_NUM_THREADS=1
 DQ=${DQ:-0.02}
 QMAX=${QMAX:-2.5}
 
-# Stiffer states: decompress A-1-10000 (mu = 0 during the decompression, as protocol A's
-# assembly; the written state carries mu = 0.3 and ft = 0, as A-1-10000 itself).
+# Stiffer states: decompress A-1-10000 (mu = 0 and zeta = 0.7 during the decompression, as
+# protocol A's assembly; the written state carries mu = 0.3 and ft = 0, as A-1-10000 itself;
+# without --zeta the state's own zeta = 0 never settles: 2e6 undamped steps left |F| ~ 0.1 a^2 P).
 lowp() {  # NAME PRESSURE FROM: 0 when the state exists
   local name=$1 p=$2 from=$3
   [ -f "$OUT/$name.state" ] && return 0
   [ -f "$from" ] || return 1
   echo "== compress $from -> $name ($p Pa)"
-  /usr/bin/time -f "%e s" "$QG" compress "$from" --pressure "$p" --mu 0 --out "$OUT/$name.state" > "$OUT/$name.compress.log" 2>&1 \
+  /usr/bin/time -f "%e s" "$QG" compress "$from" --pressure "$p" --mu 0 --zeta 0.7 --max-steps 8000000 \
+    --out "$OUT/$name.mu0.state" > "$OUT/$name.compress.log" 2>&1 \
     || { echo "compress to $p Pa did not finish (see $OUT/$name.compress.log)"; return 1; }
+  # compress writes the material it compressed with (mu = 0); the test material is mu = 0.3, as
+  # protocol A's states carry (quasigran prepare does the same).
+  sed 's/^\(material .*\) mu 0 /\1 mu 0.29999999999999999 /' "$OUT/$name.mu0.state" > "$OUT/$name.state"
+  grep -q '^material .* mu 0.29999999999999999 ' "$OUT/$name.state" || { echo "could not set mu = 0.3"; rm -f "$OUT/$name.state"; return 1; }
 }
 
 static_run() {  # STATE NAME
@@ -55,6 +61,7 @@ if lowp A-1-1000 1000 data/states/A-1-10000.state; then
   capacity_run "$OUT/A-1-1000.state" A-1-1000
 fi
 for p in 10000 31600 100000 316000 1e+06; do capacity_run data/states/A-1-$p.state A-1-$p; done
+if [ "${SKIP_100:-0}" = 1 ]; then exit 0; fi
 if [ $have1k = 1 ] && lowp A-1-100 100 "$OUT/A-1-1000.state"; then
   static_run "$OUT/A-1-100.state" A-1-100
   capacity_run "$OUT/A-1-100.state" A-1-100
