@@ -10,6 +10,8 @@ import shutil
 import statistics as st
 import sys
 
+from unloading import unloading_profile, within
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RES = os.path.join(ROOT, "results", "paper")
 FIG = os.path.join(ROOT, "docs", "figures")
@@ -282,43 +284,6 @@ def reversal_moduli(r):
     return {"E_m": m["exact"]["E_m"], "E_voigt": m["voigt"]["E_m"], "index": row, "moduli": m}
 
 
-def unloading_profile(r, E):
-    """The unloading branch against a modulus E, as drops from the reversal point: for each row the
-    q drop dq (in P), the secant (q_rev - q)/(eps_rev - eps) / E, the local tangent / E (least
-    squares over the rows whose strain drop is within a factor 1.25 of the row's), the sliding
-    fraction."""
-    d = r["d"]
-    b = d["branch"]
-    k0 = b.index(1)
-    P = r["summary"]["pressure"]
-    e0, q0 = d["eps_a"][k0], d["q_over_P"][k0]
-    pts = [(e0 - d["eps_a"][k], q0 - d["q_over_P"][k], d["sliding_fraction"][k])
-           for k in range(k0 + 1, len(b)) if b[k] == 1 and e0 - d["eps_a"][k] > 0]
-    out = []
-    for de, dq, sl in pts:
-        w = [(x, y) for x, y, _ in pts if de / 1.25 <= x <= de * 1.25]
-        tan = float("nan")
-        if len(w) >= 3:
-            mx, my = st.mean(x for x, _ in w), st.mean(y for _, y in w)
-            sxx = sum((x - mx) ** 2 for x, _ in w)
-            tan = sum((x - mx) * (y - my) for x, y in w) / sxx * P / E if sxx > 0 else tan
-        out.append({"de": de, "dq": dq, "secant": dq * P / de / E, "tangent": tan, "sliding": sl})
-    return out
-
-
-def within(profile, key, tol=0.05):
-    """The longest run of consecutive rows with |key - 1| <= tol: (first dq, last dq), or None."""
-    best, cur = None, None
-    for p in profile:
-        if abs(p[key] - 1) <= tol:
-            cur = (cur[0], p["dq"]) if cur else (p["dq"], p["dq"])
-            if not best or cur[1] - cur[0] > best[1] - best[0]:
-                best = cur
-        else:
-            cur = None
-    return best
-
-
 def describe_c(r, slope, lin, e_end, e_rev):
     e_init = r["summary"]["initial_tangent_modulus"]
     P = r["summary"]["pressure"]
@@ -336,7 +301,7 @@ def describe_c(r, slope, lin, e_end, e_rev):
     E = m["E_m"]
     ix = m["index"]
     q_relaxed = float(ix["relaxed_q_over_P"])
-    prof = unloading_profile(r, E)
+    prof = unloading_profile(r["d"], r["summary"]["pressure"], E)
     sec = within(prof, "secant")
     tan = within(prof, "tangent")
     # The stiffest tangent past the start-up (the first 0.005 P of the drop, see below).
@@ -414,7 +379,7 @@ def describe_c(r, slope, lin, e_end, e_rev):
     return lines
 
 
-ADD_MD_EARLY_REVERSAL = ('MD from the same 500-grain state reversed at the same point (eps_a = 1.31e-4, q/P = 0.25; `scripts/static_reversal.sh`) agrees: secant unloading modulus after a drop of 0.2 P = 248.8 MPa (0.986 of the static E_m above) in the full run at I = 1e-5, 0.967 E_m in NCC at I = 1e-5 and 1e-6 (0.951 at 0.225 P). So check 4 holds for a reversal early in the curve, in MD as in the static limit; the 4000-grain MD reversal above, at q/P = 0.55 (eps_a = 2e-3, deep in regime II with 23% of the contacts sliding), keeps E_m within 5% over only 0.043 P (0.79 E_m at 0.2 P): the interval shrinks as the reversal point moves into regime II.')
+ADD_MD_EARLY_REVERSAL = ('MD from the same 500-grain state reversed at the same point (eps_a = 1.31e-4, q/P = 0.25; `scripts/static_reversal.sh`) agrees: secant unloading modulus after a drop of 0.2 P = 0.985 of the static E_m above in the full run at I = 1e-5, 0.966 and 0.965 E_m in NCC at I = 1e-5 and 1e-6 (secant within 5% of E_m up to drops of 0.248, 0.226 and 0.224 P; printed by the script's last step, `scripts/reversal_profile.py`). So check 4 holds for a reversal early in the curve, in MD as in the static limit; the 4000-grain MD reversal above, at q/P = 0.55 (eps_a = 2e-3, deep in regime II with 23% of the contacts sliding), keeps E_m within 5% over only 0.043 P (0.79 E_m at 0.2 P): the interval shrinks as the reversal point moves into regime II.')
 
 
 def describe_a(r, slope, lin, e_end, e_rev):

@@ -23,3 +23,9 @@ for I in 1e-5 1e-6; do
   $Q triax $s --ncc --inertia $I --zeta 0.7 --reverse-at 1.31e-4 --strain-max 3e-4 --record-strain 5e-7 \
     --out results/static-reversal/md500-ncc-I$I.csv
 done
+# The measures docs/static-solver.md and docs/reproduction.md §4 quote, against E_m of the static
+# state at q/P = 0.25.
+m=results/static-reversal/states-0.25.moduli.json
+for run in states-reversal md500-full-I1e-5 md500-ncc-I1e-5 md500-ncc-I1e-6; do
+  echo "== $run"; scripts/reversal_profile.py results/static-reversal/$run.csv $m
+done
