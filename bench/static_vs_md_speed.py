@@ -9,6 +9,7 @@ Cost: CPU seconds of the whole process (/usr/bin/time: user + system), one threa
 (OMP_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1), so that a shared machine inflates neither much.
 
     bench/static_vs_md_speed.py STATE --out DIR [--q-max 0.8] [--dq 0.4,0.2,...] [--inertia 1e-3,...]
+                                [--figure docs/figures/speed_vs_error_NAME.png]
 
 Writes DIR/runs/*, DIR/speed_vs_error.csv, DIR/speed_vs_error.png, prints a Markdown table.
 Runs whose CSV already exists are not rerun (delete DIR/runs to redo them).
@@ -97,6 +98,7 @@ def main():
     ap.add_argument("--dq", default="0.4,0.2,0.1,0.05,0.025,0.0125")
     ap.add_argument("--inertia", default="1e-3,3e-4,1e-4,3e-5,1e-5")
     ap.add_argument("--zeta", type=float, default=0.7)
+    ap.add_argument("--figure", help="also write the figure here (docs/figures/speed_vs_error_NAME.png)")
     ap.add_argument("--quasigran", default=QG, help="the binary (a copy keeps a long study safe from rebuilds)")
     args = ap.parse_args()
     QG = args.quasigran
@@ -232,6 +234,10 @@ def main():
     fig.savefig(png + ".tmp.png", dpi=120)
     os.replace(png + ".tmp.png", png)
     print(f"figure {png}")
+    if args.figure:
+        fig.savefig(args.figure + ".tmp.png", dpi=120)
+        os.replace(args.figure + ".tmp.png", args.figure)
+        print(f"figure {args.figure}")
 
 
 if __name__ == "__main__":

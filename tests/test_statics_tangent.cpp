@@ -162,8 +162,8 @@ TEST(StaticsTangent, TheSolverMatchesADirectSolveOfTheConsistentTangent) {
 }
 
 // On A-1-100000 with friction, status changes and a predictor, Newton with the consistent
-// tangent gains about three digits per iteration: from the load step's 5e-2 to 1e-9 in at most
-// 6 iterations, with a single factorization reused for all increments at this small load.
+// tangent gains about three digits per iteration: from the load step's 5e-2 to 1e-9 in 4-5
+// iterations, with a single factorization reused for all increments at this small load.
 TEST(StaticsTangent, NewtonConvergesFastOnAPackingWithOneFactorization) {
   const State s = read_state(state_path("A-1-100000.state"));
   PathSettings set;
@@ -172,10 +172,14 @@ TEST(StaticsTangent, NewtonConvergesFastOnAPackingWithOneFactorization) {
   const PathResult r = StaticPath(set).run(s);
   ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
   ASSERT_EQ(r.records.size(), 5u);
+  int total = 0;
   for (std::size_t k = 1; k < r.records.size(); ++k) {
     EXPECT_LE(r.records[k].iterations, 6) << "increment " << k;
     EXPECT_EQ(r.records[k].halvings, 0);
+    total += r.records[k].iterations;
   }
+  // Measured: 4, 4, 5, 4 (17); without the dKT/dh term of the Jacobian 5, 5, 6, 5 (21).
+  EXPECT_LE(total, 19);
   EXPECT_GT(r.records.back().n_sliding, 50);
   EXPECT_LE(r.factorizations, 2);
   EXPECT_EQ(r.lu_solves, 0);

@@ -48,8 +48,6 @@ struct Trial {
   std::vector<ContactHistory> hist;
   std::vector<ContactResponse> out;
   std::vector<Vec3> r;                 // new branch vectors
-  std::vector<double> slip_ratio;      // mu FN / |trial FT| of sliding contacts (1 otherwise)
-  std::vector<Vec3> dft_dh;            // d ft / d h at fixed tangential motion (KT(h) times the step's du_t)
   double scaled = 0;                   // max scaled residual
   double volume = 0;
 };
@@ -101,8 +99,6 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
   t.hist = b.hist;
   t.out.resize(net.contacts.size());
   t.r.resize(net.contacts.size());
-  t.slip_ratio.assign(net.contacts.size(), 1.0);
-  t.dft_dh.assign(net.contacts.size(), Vec3::Zero());
   Eigen::VectorXd g = Eigen::VectorXd::Zero(d.size());
   Vec3 virial = Vec3::Zero();
   for (std::size_t k = 0; k < net.contacts.size(); ++k) {
@@ -112,24 +108,6 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
     const ContactResponse& o = t.out[k] =
         update_contact(law, net.frictional, t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j],
                        du - E * c.r, gd.theta[c.i], gd.theta[c.j], 1.0, 1.0, t.hist[k]);
-    if (net.frictional && t.hist[k].touching && o.h > 0) {
-      // The trial force carried - KT(h) du_t depends on h through KT = KT(h) (dKT/dh = KT / 2h for
-      // Hertz-Mindlin) and, when KT fell, through the rescaling of the carried force by KT / KT_old.
-      const double kt = law.tangential.stiffness(o.kn);
-      const TangentialTrial tt = tangential_trial(b.hist[k], t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j],
-                                                  du - E * c.r, gd.theta[c.i], gd.theta[c.j], kt);
-      const double ktp = kt / (2 * o.h);
-      Vec3 dtrial = -ktp * tt.dut;
-      if (b.hist[k].touching && kt < b.hist[k].kt) dtrial += (ktp / kt) * tt.carried;
-      if (t.hist[k].sliding) {
-        // Consistent tangent of the projection: dft = mu dfn s + (mu FN / |trial|) (1 - s s) d trial.
-        const double tn = tt.trial.norm();
-        t.slip_ratio[k] = tn > 0 ? std::min(1.0, t.hist[k].ft.norm() / tn) : 1.0;
-        const Vec3 s = tn > 0 ? Vec3(tt.trial / tn) : Vec3::Zero();
-        dtrial = t.slip_ratio[k] * (dtrial - s * s.dot(dtrial));
-      }
-      t.dft_dh[k] = dtrial;
-    }
     g.segment<3>(d.translation(c.aj)) += o.f;
     g.segment<3>(d.translation(c.ai)) -= o.f;
     if (d.rotations) {
@@ -171,13 +149,50 @@ Network trial_network(const Base& b, const Trial& t) {
       c.status = ContactStatus::Frictionless;
     else
       c.status = h.sliding ? ContactStatus::Sliding : ContactStatus::Sticking;
-    // local_stiffness's sliding block is KT (1 - s s) across the slip: scaled by mu FN / |trial|
-    // it is the derivative of the projection (exact when the trial lies on the circle).
-    if (c.status == ContactStatus::Sliding) c.kt *= t.slip_ratio[k];
   }
   net.assign_rows();
   net.volume = t.volume;
   return net;
+}
+
+// What the Newton matrix needs beyond the trial network, from the tangential trial force of each
+// frictional contact (computed only when a tangent is assembled, not at every line-search trial):
+// - a sliding contact's KT scaled by mu FN / |trial|: local_stiffness's sliding block KT (1 - s s)
+//   is then the derivative of the projection;
+// - dft_dh: the trial force carried - KT(h) du_t depends on h through KT = KT(h) (dKT/dh = KT / 2h
+//   for Hertz-Mindlin) and, when KT fell, through the rescaling of the carried force by KT / KT_old
+//   (projected for a sliding contact).
+struct TangentInput {
+  Network net;
+  std::vector<Vec3> dft_dh;
+};
+TangentInput tangent_input(const Base& b, const Trial& t) {
+  TangentInput in{trial_network(b, t), std::vector<Vec3>(b.net.contacts.size(), Vec3::Zero())};
+  if (!b.net.frictional) return in;
+  const GrainDisplacements gd = to_grains(b.net, t.dq);
+  for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
+    const NetworkContact& c0 = b.net.contacts[k];
+    NetworkContact& c = in.net.contacts[k];
+    const ContactResponse& o = t.out[k];
+    if (!t.hist[k].touching || !(o.h > 0)) continue;
+    const double kt = b.net.law.tangential.stiffness(o.kn);
+    const TangentialTrial tt = tangential_trial(b.hist[k], t.r[k], b.state.grains.r[c0.i], b.state.grains.r[c0.j],
+                                                gd.u[c0.j] - gd.u[c0.i] - gd.strain * c0.r, gd.theta[c0.i],
+                                                gd.theta[c0.j], kt);
+    const double ktp = kt / (2 * o.h);
+    Vec3 dtrial = -ktp * tt.dut;
+    if (b.hist[k].touching && kt < b.hist[k].kt) dtrial += (ktp / kt) * tt.carried;
+    if (c.status == ContactStatus::Sliding) {
+      // Consistent tangent of the projection: dft = mu dfn s + (mu FN / |trial|) (1 - s s) d trial.
+      const double tn = tt.trial.norm();
+      const double ratio = tn > 0 ? std::min(1.0, t.hist[k].ft.norm() / tn) : 1.0;
+      const Vec3 s = tn > 0 ? Vec3(tt.trial / tn) : Vec3::Zero();
+      c.kt *= ratio;
+      dtrial = ratio * (dtrial - s * s.dot(dtrial));
+    }
+    in.dft_dh[k] = dtrial;
+  }
+  return in;
 }
 
 // What the Newton iterations keep across increments: the tangent's pattern and slots, and the
@@ -242,7 +257,8 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
     }
     res.iterations = it + 1;
     const auto ta = std::chrono::steady_clock::now();
-    ws.assembler.assemble(trial_network(b, t), t.dft_dh, load.sigma, set.regularization, load.axis1_fixed ? 0 : -1, ws.exact,
+    const TangentInput tangent = tangent_input(b, t);
+    ws.assembler.assemble(tangent.net, tangent.dft_dh, load.sigma, set.regularization, load.axis1_fixed ? 0 : -1, ws.exact,
                           ws.approx);
     ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
     Eigen::VectorXd step;
@@ -300,7 +316,6 @@ void accept(Base& b, const Trial& t) {
   s.cell.L = F.diagonal().cwiseProduct(s.cell.L);
   for (auto& x : s.grains.x) x = s.cell.wrap(x);
   b.net = trial_network(b, t);
-  for (auto& c : b.net.contacts) c.kt = b.net.law.tangential.stiffness(c.kn);  // the law's KT, not the tangent's
   b.hist = t.hist;
   for (std::size_t k = 0; k < net.contacts.size(); ++k) {
     Contact& c = s.contacts[net.contacts[k].state_index];

@@ -111,11 +111,10 @@ Eigen::MatrixXd geometric_block(const DofLayout& d, const NetworkContact& c) {
   return K;
 }
 
-Eigen::MatrixXd contact_main_block(const Network& net, const NetworkContact& c, bool symmetric_sliding,
-                                   const Vec3& dft_dh) {
+ContactMainBlocks contact_main_blocks(const Network& net, const NetworkContact& c, const Vec3& dft_dh) {
   const DofLayout& d = net.dofs;
   const int ncol = 6 + (d.rotations ? 6 : 0) + d.strains;
-  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(ncol, ncol);
+  ContactMainBlocks out{Eigen::MatrixXd::Zero(ncol, ncol), Eigen::MatrixXd::Zero(ncol, ncol)};
   if (!c.rows()) return out;
   // G_c = d delta_local / d q_c (rigidity_matrix's rows), written out element by element: GCC 12
   // warns falsely (-Warray-bounds) on Eigen's AVX-512 products of these small blocks.
@@ -134,17 +133,21 @@ Eigen::MatrixXd contact_main_block(const Network& net, const NetworkContact& c, 
     }
     for (int k = 0; k < d.strains; ++k) G[r][s0 + k] = -frame[r].dot(strain_basis(k) * c.r);
   }
-  Mat3 k = local_block(net, c, symmetric_sliding);
+  // G^T k G; a frictionless contact's k has only its (n, n) entry: the full product is the same.
+  auto congruence = [&](const Mat3& k, Eigen::MatrixXd& m) {
+    double kG[3][18];
+    for (int r = 0; r < 3; ++r)
+      for (int b = 0; b < ncol; ++b) kG[r][b] = k(r, 0) * G[0][b] + k(r, 1) * G[1][b] + k(r, 2) * G[2][b];
+    for (int b = 0; b < ncol; ++b)
+      for (int a = 0; a < ncol; ++a) m(a, b) = G[0][a] * kG[0][b] + G[1][a] * kG[1][b] + G[2][a] * kG[2][b];
+  };
+  Mat3 k = local_block(net, c, false);
   if (c.rows() == 3) {  // ft following the deflection (dh = -delta_n): df = -k delta
     k(1, 0) += c.t1.dot(dft_dh);
     k(2, 0) += c.t2.dot(dft_dh);
   }
-  // A frictionless contact's k has only its (n, n) entry: the full product is the same.
-  double kG[3][18];
-  for (int r = 0; r < 3; ++r)
-    for (int b = 0; b < ncol; ++b) kG[r][b] = k(r, 0) * G[0][b] + k(r, 1) * G[1][b] + k(r, 2) * G[2][b];
-  for (int b = 0; b < ncol; ++b)
-    for (int a = 0; a < ncol; ++a) out(a, b) = G[0][a] * kG[0][b] + G[1][a] * kG[1][b] + G[2][a] * kG[2][b];
+  congruence(k, out.exact);
+  congruence(local_block(net, c, true), out.symmetric);
   return out;
 }
 

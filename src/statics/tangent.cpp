@@ -72,9 +72,9 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
     if (c.status == ContactStatus::Open) continue;
     const int* slot = slots_.data() + slot_offset_[k];
     const Vec3 w = dft_dh.empty() ? Vec3::Zero() : dft_dh[k];
-    const Eigen::MatrixXd main_exact = contact_main_block(net, c, false, w) + geometric_block(d, c);
-    const Eigen::MatrixXd main_sym =
-        c.status == ContactStatus::Sliding ? contact_main_block(net, c, true) : contact_main_block(net, c, false);
+    ContactMainBlocks blocks = contact_main_blocks(net, c, w);
+    const Eigen::MatrixXd main_exact = blocks.exact + geometric_block(d, c);
+    const Eigen::MatrixXd& main_sym = blocks.symmetric;
     const Eigen::Index nn = main_exact.size();
     for (Eigen::Index e = 0; e < nn; ++e) {  // both column-major, as the slots
       ve[slot[e]] += main_exact.data()[e];

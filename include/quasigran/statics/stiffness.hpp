@@ -48,12 +48,16 @@ SparseMatrix local_stiffness(const Network& net, bool symmetric_sliding = false)
 // One contact's share of K, dense over its own DOFs (the tangent assembler's building blocks).
 // Columns in contact_columns order: u_i, u_j, theta_i, theta_j (with rotations), strains.
 std::vector<int> contact_columns(const DofLayout& d, const NetworkContact& c);
-// G_c^T k_c G_c (zero for an open contact). dft_dh: the derivative of the tangential force with
-// respect to the deflection h at fixed tangential motion, in global axes (over a finite step the
-// Mindlin stiffness KT(h) multiplies the step's tangential displacement: the incremental solver's
-// Jacobian needs it; zero for the tangent at a state).
-Eigen::MatrixXd contact_main_block(const Network& net, const NetworkContact& c, bool symmetric_sliding,
-                                   const Vec3& dft_dh = Vec3::Zero());
+// G_c^T k_c G_c (zero for an open contact), G_c computed once for both local matrices:
+//   exact:     k with the sliding coupling and dft_dh, the derivative of the tangential force with
+//              respect to the deflection h at fixed tangential motion, in global axes (over a
+//              finite step the Mindlin stiffness KT(h) multiplies the step's tangential
+//              displacement: the incremental solver's Jacobian needs it);
+//   symmetric: k without the sliding coupling nor dft_dh (positive semidefinite).
+struct ContactMainBlocks {
+  Eigen::MatrixXd exact, symmetric;
+};
+ContactMainBlocks contact_main_blocks(const Network& net, const NetworkContact& c, const Vec3& dft_dh);
 // The contact's K_geo (see above); call only for a contact that is not open.
 Eigen::MatrixXd geometric_block(const DofLayout& d, const NetworkContact& c);
 SparseMatrix geometric_stiffness(const Network& net);

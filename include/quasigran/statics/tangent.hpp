@@ -34,7 +34,7 @@ class TangentAssembler {
   // sigma: the target stresses (their V sigma is the strain rows' load); shift: relative diagonal
   // shift of the grain block; fixed_strain: a strain DOF index (0..2) that is prescribed, or -1.
   // dft_dh: per contact, the derivative of its tangential force with respect to the deflection
-  // over the increment (contact_main_block); empty for none.
+  // over the increment (contact_main_blocks); empty for none.
   void assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma, double shift,
                 int fixed_strain, SparseMatrix& exact, SparseMatrix& approx) const;
   const SparseMatrix& pattern() const { return pattern_; }
