@@ -42,6 +42,7 @@ TEST(StaticsPath, FccFailsAtTheClosedFormLoadWithTwoThirdsOfContactsSliding) {
     PathSettings set;
     set.q_max = 3;
     set.dq = 0.25;
+    set.strain_takeover = false;  // the stress-controlled end itself (the takeover: next test)
     const PathResult r = run_path(s, set);
     EXPECT_EQ(r.end, PathEnd::NoEquilibrium) << r.reason;
     EXPECT_NEAR(r.q_end, fcc_failure(kMu), (h > 1e-6 * kA ? 3e-3 : 3e-4) * fcc_failure(kMu)) << "h/a " << h / kA;
@@ -77,6 +78,21 @@ TEST(StaticsPath, FccFailsAtTheClosedFormLoadWithTwoThirdsOfContactsSliding) {
     EXPECT_TRUE(r.capacity.at_capacity) << r.capacity.verdict << " at " << r.q_end << ", bound "
                                         << r.capacity.upper_bound;
   }
+}
+
+// Where stress increments fail, axial-strain increments take over and find the plateau of the
+// failed lattice: the path ends as a limit load at the closed form, the network's, not the solver's.
+TEST(StaticsPath, StressControlEndsAtTheLimitLoadThroughStrainIncrements) {
+  const State s = fcc(2, kA, 1e-4 * kA, kMu);
+  PathSettings set;
+  set.q_max = 3;
+  set.dq = 0.25;
+  const PathResult r = run_path(s, set);
+  EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.reason;
+  EXPECT_GT(r.takeover_q, 2.0);
+  EXPECT_LT(r.takeover_q, fcc_failure(kMu));
+  EXPECT_NEAR(r.q_peak, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
+  for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-8);
 }
 
 // Strain control passes the peak: q stays on the plateau of the failed lattice while the lateral

@@ -186,3 +186,30 @@ TEST(StaticsTangent, NewtonConvergesFastOnAPackingWithOneFactorization) {
   std::printf("q/P 0.2 in 4 increments: %d factorizations, %d GMRES iterations, %.2f s\n", r.factorizations,
               r.gmres_iterations, r.seconds);
 }
+
+// Strain control on A-1-100000 into the sliding-dominated part of the curve (q/P ~ 0.9, a third of
+// the contacts sliding): at q/P ~ 0.92 a grain whose rotation is held only by sliding contacts and
+// weak sticking ones gives the tangent a near-zero mode; Newton's line search stalls there at
+// every increment size (measured: "no equilibrium" at increment 57, q/P 0.923, residual 1.4e-5
+// after 8 halvings). The pseudo-transient continuation converges through it.
+TEST(StaticsTangent, ContinuationConvergesWhereNewtonStallsOnASoftMode) {
+  const State s = read_state(state_path("A-1-100000.state"));
+  PathSettings set;
+  set.control = PathControl::Strain;
+  set.deps = 5e-6;
+  set.q_max = 10;
+  set.max_increments = 62;
+  set.certify_failure = false;
+  const PathResult r = StaticPath(set).run(s);
+  EXPECT_EQ(r.end, PathEnd::MaxIncrements) << r.reason;
+  ASSERT_EQ(r.records.size(), 63u);
+  for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-4);
+  EXPECT_GT(r.records.back().q_over_P, 0.93);
+  EXPECT_GT(r.records.back().n_sliding, 500);
+
+  set.continuation_iterations = 0;  // Newton alone
+  set.max_halvings = 2;
+  const PathResult n = StaticPath(set).run(s);
+  EXPECT_EQ(n.end, PathEnd::NoEquilibrium) << n.reason;
+  EXPECT_LT(n.records.size(), 62u);
+}

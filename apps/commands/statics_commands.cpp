@@ -91,6 +91,7 @@ Command add_static_command(CLI::App& app) {
     int increments = 0;
     std::vector<double> unload_at;
     double tolerance = 1e-9;
+    bool stress_only = false;
     int max_increments = 100000;
   };
   auto a = std::make_shared<Args>();
@@ -106,6 +107,9 @@ Command add_static_command(CLI::App& app) {
   cmd->add_option("--deps", a->deps, "axial strain per increment (strain control)")->check(CLI::PositiveNumber);
   cmd->add_option("--unload-at", a->unload_at, "q/P turning points: unload to q = 0 there, then reload")
       ->delimiter(',')->check(CLI::PositiveNumber);
+  cmd->add_flag("--stress-only", a->stress_only,
+                "stress control: stop where a stress increment fails instead of continuing with axial-strain "
+                "increments to the limit load");
   cmd->add_option("--tolerance", a->tolerance, "Newton tolerance on the scaled residual")->check(CLI::Range(1e-14, 1e-4));
   cmd->add_option("--max-increments", a->max_increments, "increment budget")->check(CLI::PositiveNumber);
   cmd->add_option("--out", a->output, "CSV of the path (a .json summary is written beside it)");
@@ -122,6 +126,7 @@ Command add_static_command(CLI::App& app) {
             for (double u : set.unload_at)
               if (u >= set.q_max) throw Error("static: --unload-at values must be below --q-max");
             set.tolerance = a->tolerance;
+            set.strain_takeover = !a->stress_only;
             set.max_increments = a->max_increments;
             set.stop_requested = &g_stop;
             const statics::PathResult r = statics::StaticPath(set).run(s);
@@ -145,6 +150,9 @@ Command add_static_command(CLI::App& app) {
               write_state(last, a->state_out);
             }
             std::printf("%s: %s\n", statics::to_string(r.end), r.reason.c_str());
+            if (r.takeover_q >= 0)
+              std::printf("stress increments failed at q/P = %.6g; axial-strain increments continued to q/P %.6g "
+                          "(peak %.6g)\n", r.takeover_q, r.q_end, r.q_peak);
             std::printf("increments %zu, q/P %.6g, eps_a %.6g, eps_v %.6g, sliding %d, open %d, max residual %.3g, %.2f s\n",
                         r.records.size() - 1, r.q_end, r.records.back().eps_a, r.records.back().eps_v,
                         r.records.back().n_sliding, r.records.back().n_open, j.value("max_residual", 0.0), r.seconds);

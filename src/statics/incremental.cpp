@@ -11,6 +11,7 @@
 #include "quasigran/statics/tangent.hpp"
 
 #include <Eigen/UmfPackSupport>
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -23,6 +24,7 @@ namespace qg::statics {
 const char* to_string(PathEnd e) {
   switch (e) {
     case PathEnd::ReachedQmax: return "reached q-max";
+    case PathEnd::LimitLoad: return "limit load";
     case PathEnd::NoEquilibrium: return "no equilibrium";
     case PathEnd::Singular: return "singular tangent (mechanism)";
     case PathEnd::VerificationFailed: return "verification failed";
@@ -48,7 +50,8 @@ struct Trial {
   std::vector<ContactHistory> hist;
   std::vector<ContactResponse> out;
   std::vector<Vec3> r;                 // new branch vectors
-  double scaled = 0;                   // max scaled residual
+  double scaled = 0;                   // max scaled residual (the convergence test)
+  double merit = 0;                    // RMS scaled residual (descent test of the continuation)
   double volume = 0;
 };
 
@@ -57,6 +60,11 @@ struct Loading {
   bool axis1_fixed = false;            // strain control: e_0 prescribed
   double e1 = 0;                       // the prescribed e_0
 };
+
+int debug_level() {
+  static const int level = std::getenv("QG_DEBUG_NEWTON") ? std::atoi(std::getenv("QG_DEBUG_NEWTON")) : 0;
+  return level;
+}
 
 HertzMindlin static_law(const Material& m) {
   HertzMindlin law = HertzMindlin::from(m);
@@ -129,6 +137,13 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
   double smax = 0;
   for (int k = 0; k < 3; ++k) smax = std::max(smax, std::abs(t.R[d.strain(k)]) / t.volume);
   t.scaled = std::max({fmax / (a * a * P), tmax / (a * a * a * P), smax / P});
+  double sum = 0;
+  for (int ag = 0; ag < d.active; ++ag) {
+    sum += t.R.segment<3>(d.translation(ag)).squaredNorm() / std::pow(a * a * P, 2);
+    if (d.rotations) sum += t.R.segment<3>(d.rotation(ag)).squaredNorm() / std::pow(a * a * a * P, 2);
+  }
+  for (int k = 0; k < 3; ++k) sum += std::pow(t.R[d.strain(k)] / (t.volume * P), 2);
+  t.merit = std::sqrt(sum / d.size());
   return t;
 }
 
@@ -201,10 +216,11 @@ struct Workspace {
   TangentAssembler assembler;
   TangentSolver solver;
   SparseMatrix exact, approx;
+  Eigen::VectorXd scale;
+  double pressure = 0;                 // P of the residual's scaling
   int lu_solves = 0;
   double assembly_seconds = 0;
-  Workspace(const Network& net, Eigen::VectorXd scale)
-      : assembler(net), solver(assembler.pattern(), std::move(scale)) {}
+  Workspace(const Network& net, Eigen::VectorXd s) : assembler(net), solver(assembler.pattern(), s), scale(s) {}
 };
 
 // Rows of R in the Newton residual's units: force / a^2 P, torque / a^3 P, stress / P.
@@ -233,6 +249,105 @@ bool lu_solve(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::Vector
   return x.allFinite();
 }
 
+// QG_DEBUG_NEWTON=2: where the residual of a stalled Newton step lives (the 5 largest scaled
+// entries: grain, translation or rotation, its contacts' statuses) and how large the step is there.
+void debug_residual(const Base& b, const Trial& t, const Eigen::VectorXd& step, const Eigen::VectorXd& scale) {
+  const DofLayout& d = b.net.dofs;
+  std::vector<int> order(d.grain_dofs());
+  for (int i = 0; i < d.grain_dofs(); ++i) order[i] = i;
+  const int top = std::min<int>(5, static_cast<int>(order.size()));
+  std::partial_sort(order.begin(), order.begin() + top, order.end(), [&](int x, int y) {
+    return std::abs(t.R[x] * scale[x]) > std::abs(t.R[y] * scale[y]);
+  });
+  for (int r = 0; r < top; ++r) {
+    const int i = order[r];
+    const bool rot = d.rotations && i >= 3 * d.active;
+    const int ag = (rot ? i - 3 * d.active : i) / 3;
+    int sliding = 0, sticking = 0, open = 0;
+    for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
+      const NetworkContact& c = b.net.contacts[k];
+      if (c.ai != ag && c.aj != ag) continue;
+      if (!t.hist[k].touching) ++open;
+      else if (t.hist[k].sliding) ++sliding;
+      else ++sticking;
+    }
+    std::fprintf(stderr, "  dof %d (%s of grain %d): scaled R %.3e, step %.3e; contacts sticking %d sliding %d open %d\n",
+                 i, rot ? "rotation" : "translation", ag, t.R[i] * scale[i], step[i], sticking, sliding, open);
+  }
+}
+
+// The step of one iteration: the consistent tangent at t (plus damping x its diagonal when
+// damping > 0: pseudo-transient continuation) solved by GMRES, UMFPACK when that fails, then cut to
+// the trust region. False when the matrix is singular.
+bool tangent_step(const Base& b, const Trial& t, const Loading& load, const PathSettings& set, double a,
+                  double damping, Workspace& ws, Eigen::VectorXd& step, LinearSolveInfo& li) {
+  const DofLayout& d = b.net.dofs;
+  const auto ta = std::chrono::steady_clock::now();
+  const TangentInput tangent = tangent_input(b, t);
+  ws.assembler.assemble(tangent.net, tangent.dft_dh, load.sigma, set.regularization, load.axis1_fixed ? 0 : -1,
+                        ws.exact, ws.approx, damping);
+  ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
+  // Forcing term (inexact Newton): loose while the residual is large (the statuses still change,
+  // an accurate solve of a tangent about to change is wasted), 1e-4 near the solution.
+  const double forcing = t.scaled > 1e-2 ? 1e-1 : (t.scaled > 1e-3 ? 1e-2 : 1e-4);
+  li = ws.solver.solve(ws.exact, ws.approx, t.R, step, forcing);
+  if (!li.converged || !step.allFinite()) {
+    ++ws.lu_solves;
+    if (!lu_solve(ws.exact, t.R, step)) return false;
+  }
+  // Trust region: at most 1e-3 of strain and 1e-2 a of grain motion per iteration. Without it a
+  // step from a near-singular tangent can land on the spurious root V -> 0 (every contact open,
+  // the stress residual V sigma vanishing with the volume).
+  double emax = 0, umax = 0;
+  for (int k = 0; k < 3; ++k) emax = std::max(emax, std::abs(step[d.strain(k)]));
+  for (int k = 0; k < 3 * d.active; ++k) umax = std::max(umax, std::abs(step[k]));
+  const double scale = std::min({1.0, 1e-3 / std::max(emax, 1e-300), 1e-2 * a / std::max(umax, 1e-300)});
+  step *= scale;
+  if (debug_level() >= 2) {
+    Eigen::Index imax = 0;
+    step.head(d.grain_dofs()).cwiseAbs().maxCoeff(&imax);
+    std::fprintf(stderr, "  step: trust scale %.3g, max strain %.3e, max grain dof %ld = %.3e (a = %.3e)\n", scale,
+                 emax, long(imax), step[imax], a);
+  }
+  return true;
+}
+
+// Pseudo-transient continuation (Kelley & Keyes 1998), for when Newton's line search finds no
+// descent: (J + delta diag(J)) step = -R, full steps, delta following the residual (switched
+// evolution relaxation: delta_k+1 = delta_k r_k+1 / r_k), so that it becomes Newton as the residual
+// falls. Why it is needed: a grain whose rotation is held only by sliding contacts (no stiffness
+// along the slip) and sticking contacts of vanishing FN has a near-zero tangent mode; Newton's step
+// along it is long, crosses Coulomb kinks and the line search stalls at lambda ~ 1/4 (the linear
+// model holds only in a tiny region). The damping bounds the motion along such modes per
+// iteration, like an implicit overdamped dynamics, while the stiff part is solved as by Newton.
+void continuation(const Base& b, const Loading& load, const PathSettings& set, double a, Workspace& ws,
+                  NewtonOutcome& res) {
+  Trial& t = res.trial;
+  double delta = set.continuation_damping;
+  for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance; ++it) {
+    Eigen::VectorXd step;
+    LinearSolveInfo li;
+    if (!tangent_step(b, t, load, set, a, delta, ws, step, li)) {
+      res.singular = true;
+      return;
+    }
+    Trial next = evaluate(b, t.dq + step, load, a, ws.pressure);
+    ++res.iterations;
+    if (debug_level() >= 1)
+      std::fprintf(stderr, "continuation it %d: delta %.3g, scaled %.3e -> %.3e, merit %.3e -> %.3e, gmres %d%s\n", it,
+                   delta, t.scaled, next.scaled, t.merit, next.merit, li.iterations, li.refactored ? ", refactored" : "");
+    if (!(next.merit < t.merit)) {  // too long a step for the model: more damping, same point
+      delta = std::max(4 * delta, 1e-6);
+      continue;
+    }
+    // Less damping after every success, faster than the residual falls when it falls slowly (a
+    // long motion along a soft mode needs a small delta even though the residual hardly changes).
+    delta *= std::min(0.5, next.merit / t.merit);
+    if (delta < 1e-8) delta = 0;
+    t = std::move(next);
+  }
+}
+
 NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set, double a, double P,
                      const Eigen::VectorXd& guess, Workspace& ws) {
   NewtonOutcome res;
@@ -256,32 +371,11 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       break;
     }
     res.iterations = it + 1;
-    const auto ta = std::chrono::steady_clock::now();
-    const TangentInput tangent = tangent_input(b, t);
-    ws.assembler.assemble(tangent.net, tangent.dft_dh, load.sigma, set.regularization, load.axis1_fixed ? 0 : -1, ws.exact,
-                          ws.approx);
-    ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
     Eigen::VectorXd step;
-    // Forcing term (inexact Newton): loose while the residual is large (the statuses still change,
-    // an accurate solve of a tangent about to change is wasted), 1e-4 near the solution.
-    const double forcing = t.scaled > 1e-2 ? 1e-1 : (t.scaled > 1e-3 ? 1e-2 : 1e-4);
-    const LinearSolveInfo li = ws.solver.solve(ws.exact, ws.approx, t.R, step, forcing);
-    if (!li.converged || !step.allFinite()) {
-      ++ws.lu_solves;
-      if (!lu_solve(ws.exact, t.R, step)) {
-        res.singular = true;
-        break;
-      }
-    }
-    // Trust region: at most 1e-3 of strain and 1e-2 a of grain motion per iteration. Without it a
-    // step from a near-singular tangent can land on the spurious root V -> 0 (every contact open,
-    // the stress residual V sigma vanishing with the volume).
-    {
-      double emax = 0, umax = 0;
-      for (int k = 0; k < 3; ++k) emax = std::max(emax, std::abs(step[d.strain(k)]));
-      for (int k = 0; k < 3 * d.active; ++k) umax = std::max(umax, std::abs(step[k]));
-      const double scale = std::min({1.0, 1e-3 / std::max(emax, 1e-300), 1e-2 * a / std::max(umax, 1e-300)});
-      step *= scale;
+    LinearSolveInfo li;
+    if (!tangent_step(b, t, load, set, a, 0.0, ws, step, li)) {
+      res.singular = true;
+      break;
     }
     // Backtracking: accept the first fraction that lowers the scaled residual.
     double lambda = 1;
@@ -290,7 +384,7 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       lambda *= 0.5;
       next = evaluate(b, t.dq + lambda * step, load, a, P);
     }
-    if (std::getenv("QG_DEBUG_NEWTON"))
+    if (debug_level() >= 1)
       std::fprintf(stderr, "newton it %d: scaled %.3e -> %.3e, gmres %d (res %.2e%s), lambda %g\n", it, t.scaled,
                    next.scaled, li.iterations, li.relative_residual, li.refactored ? ", refactored" : "", lambda);
     // Stalled below the acceptable level (linear convergence at a kink): accept.
@@ -298,11 +392,21 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       t = std::move(next);
       break;
     }
-    if (!(next.scaled < t.scaled)) break;  // no descent along an (inexact) Newton direction: halve the increment
+    if (debug_level() >= 2 && lambda < 1) debug_residual(b, t, step, ws.scale);
+    // No descent along an (inexact) Newton direction, or only a sliver of it: continuation.
+    if (!(next.scaled < t.scaled) || (lambda < 0.1 && next.scaled > 0.9 * t.scaled)) {
+      if (next.scaled < t.scaled) t = std::move(next);
+      break;
+    }
     t = std::move(next);
   }
-  if (!res.converged && t.scaled < set.stall_tolerance) res.converged = true;
   res.trial = std::move(t);
+  // Newton stalled or ran out of iterations (slow descent at lambda ~ 1/8 is the same soft mode).
+  if (!res.converged && !res.singular && set.continuation_iterations > 0) {
+    continuation(b, load, set, a, ws, res);
+    res.converged = res.trial.scaled < set.tolerance;
+  }
+  if (!res.converged && res.trial.scaled < set.stall_tolerance) res.converged = true;
   return res;
 }
 
@@ -374,7 +478,7 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
   return rec;
 }
 
-FailureCertificate certify_failure(const State& last, double P, double q_failed) {
+FailureCertificate certify_failure(const State& last, double P, double q_failed, bool limit_load) {
   FailureCertificate f;
   CapacitySettings cs;
   cs.pressure = P;
@@ -389,6 +493,11 @@ FailureCertificate certify_failure(const State& last, double P, double q_failed)
   } else if (q_failed >= c.upper_bound - 1e-3) {
     f.at_capacity = true;
     f.verdict = "at the rigid capacity of the network: the end of regime I";
+  } else if (limit_load) {
+    // Coulomb friction is not associated (sliding without normal separation): the limit load of the
+    // elastic-frictional network need not reach the largest statically admissible load.
+    f.verdict = "below the rigid capacity: the limit load of the elastic-frictional network (q/P stopped "
+                "growing under strain increments) is lower than the largest admissible load";
   } else {
     f.verdict = "below the rigid capacity: an admissible force state exists there; the elastic network (or the "
                 "Newton solver) failed first";
@@ -397,6 +506,18 @@ FailureCertificate certify_failure(const State& last, double P, double q_failed)
 }
 
 }  // namespace
+
+// The axial strain increment expected to raise sigma_1 by `gain` (Pa), from the secant slope of
+// the last two accepted increments; never less than the last increment's strain (a flat or
+// descending secant near a peak would ask for an unbounded or negative step).
+double takeover_strain(const std::vector<IncrementRecord>& rec, double gain) {
+  const IncrementRecord& x = rec[rec.size() - 1];
+  const IncrementRecord& y = rec[rec.size() - 2];
+  const double de = x.eps_a - y.eps_a, ds = x.sigma[0] - y.sigma[0];
+  const double last = std::max(std::abs(de), 1e-12);
+  if (!(ds > 0) || !(de > 0)) return last;
+  return std::clamp(gain * de / ds, last, 100 * last);
+}
 
 PathResult StaticPath::run(const State& initial) const {
   const auto t0 = std::chrono::steady_clock::now();
@@ -427,6 +548,7 @@ PathResult StaticPath::run(const State& initial) const {
   }
   const auto ts = std::chrono::steady_clock::now();
   Workspace ws(b.net, residual_scale(b.net, a, P));
+  ws.pressure = P;
   out.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
   const Vec3 L0 = initial.cell.L;
   const double V0 = initial.cell.volume();
@@ -451,6 +573,8 @@ PathResult StaticPath::run(const State& initial) const {
   const double nominal = step;
   int halvings = 0;
   Eigen::VectorXd last_dq;
+  bool takeover = false;  // stress control continued by strain increments (PathSettings::strain_takeover)
+  out.q_peak = q;
   double last_step = step;
   int last_direction = direction;
   int gmres_before = 0, factors_before = 0;
@@ -467,6 +591,12 @@ PathResult StaticPath::run(const State& initial) const {
     if (strain_control) {
       l.axis1_fixed = true;
       l.e1 = direction * step;
+    } else if (takeover) {
+      // Axial strain sized to the load step by the last secant slope (at least the last increment's
+      // strain, so that a flat part of the curve is crossed), halved like a load step on failure.
+      l.axis1_fixed = true;
+      const double gain = std::min(nominal, set.q_max - q) * P;
+      l.e1 = takeover_strain(out.records, gain) * step / nominal;
     } else {
       const double goal = next_turn < turns.size() ? (direction > 0 ? turns[next_turn] : 0.0) : set.q_max;
       // On the grid of the step (the state's own q/P, ~1e-7, would otherwise leave a sliver at the end).
@@ -486,6 +616,16 @@ PathResult StaticPath::run(const State& initial) const {
       if (halvings < set.max_halvings) {
         step *= 0.5;
         ++halvings;
+        --inc;
+        continue;
+      }
+      if (!strain_control && !takeover && set.strain_takeover && direction > 0 && next_turn >= turns.size() &&
+          out.records.size() >= 2) {
+        takeover = true;  // strain increments from here: next iteration, full size
+        out.takeover_q = q;
+        step = nominal;
+        halvings = 0;
+        last_dq.resize(0);
         --inc;
         continue;
       }
@@ -521,9 +661,32 @@ PathResult StaticPath::run(const State& initial) const {
       out.reason = buf;
       break;
     }
-    q = strain_control ? rec.q_over_P : q_target;
+    const double q_before = q;
+    q = (strain_control || takeover) ? rec.q_over_P : q_target;
+    out.q_peak = std::max(out.q_peak, q);
     load.sigma = l.sigma;
-    if (strain_control) load.sigma[0] = rec.sigma[0];
+    if (strain_control || takeover) load.sigma[0] = rec.sigma[0];
+    if (takeover) {
+      // A peak or a plateau: the strain step raised q/P by less than 1e-3 of the load step.
+      if (q < q_before + 1e-3 * nominal) {
+        out.end = PathEnd::LimitLoad;
+        char buf[300];
+        std::snprintf(buf, sizeof buf, "q/P stopped growing at %.6g (eps_a %.6g): the limit load of the network "
+                      "(strain increments took over at q/P = %.6g)", out.q_peak, rec.eps_a, out.takeover_q);
+        out.reason = buf;
+        break;
+      }
+      if (halvings > 0) {
+        step = std::min(nominal, 2 * step);
+        --halvings;
+      }
+      if (q >= set.q_max - 1e-9 * std::max(1.0, set.q_max)) {
+        out.end = PathEnd::ReachedQmax;
+        out.reason = "reached q-max";
+        break;
+      }
+      continue;
+    }
     // Grow the step back after a success.
     if (halvings > 0) {
       step = std::min(nominal, 2 * step);
@@ -548,8 +711,10 @@ PathResult StaticPath::run(const State& initial) const {
     }
   }
   if (out.end == PathEnd::MaxIncrements) out.reason = "increment budget exhausted";
-  if (set.certify_failure && (out.end == PathEnd::NoEquilibrium || out.end == PathEnd::Singular))
-    out.capacity = certify_failure(b.state, P, q);
+  if (set.certify_failure &&
+      (out.end == PathEnd::NoEquilibrium || out.end == PathEnd::Singular || out.end == PathEnd::LimitLoad))
+    out.capacity = certify_failure(b.state, P, out.end == PathEnd::LimitLoad ? out.q_peak : q,
+                                   out.end == PathEnd::LimitLoad);
   out.q_end = q;
   out.final_state = b.state;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -584,6 +749,8 @@ nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
   j["reason"] = r.reason;
   j["reached_q_max"] = r.end == PathEnd::ReachedQmax;
   j["q_over_P_end"] = r.q_end;
+  j["q_over_P_peak"] = r.q_peak;
+  j["strain_takeover_at"] = r.takeover_q >= 0 ? nlohmann::json(r.takeover_q) : nlohmann::json(nullptr);
   j["increments"] = r.records.empty() ? 0 : r.records.size() - 1;
   j["pressure"] = r.pressure;
   j["active_grains"] = r.active_grains;
@@ -607,7 +774,8 @@ nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
   }
   j["settings"] = {{"control", s.control == PathControl::Stress ? "stress" : "strain"},
                    {"q_max", s.q_max}, {"dq", s.dq}, {"deps", s.deps}, {"unload_at", s.unload_at},
-                   {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings}};
+                   {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings},
+                   {"strain_takeover", s.strain_takeover}, {"continuation_iterations", s.continuation_iterations}};
   return j;
 }
 

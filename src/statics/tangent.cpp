@@ -59,7 +59,8 @@ TangentAssembler::TangentAssembler(const Network& net) {
 }
 
 void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma,
-                                double shift, int fixed_strain, SparseMatrix& exact, SparseMatrix& approx) const {
+                                double shift, int fixed_strain, SparseMatrix& exact, SparseMatrix& approx,
+                                double damping) const {
   const DofLayout& d = net.dofs;
   if (exact.nonZeros() != pattern_.nonZeros()) exact = pattern_;
   if (approx.nonZeros() != pattern_.nonZeros()) approx = pattern_;
@@ -94,6 +95,12 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
     for (int l = 0; l < std::min(3, d.strains); ++l) {
       ve[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
       if (k == l) va[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
+    }
+  if (damping > 0)
+    for (int i = 0; i < d.size(); ++i) {
+      const double add = damping * va[diagonal_slots_[i]];
+      ve[diagonal_slots_[i]] += add;
+      va[diagonal_slots_[i]] += add;
     }
   if (fixed_strain >= 0) {  // prescribed strain: identity row and column
     const int e = d.strain(fixed_strain);

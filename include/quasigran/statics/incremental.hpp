@@ -42,7 +42,15 @@ struct PathSettings {
   // at |ft| = mu fn flipping between sticking and sliding): still 1e3 below SPEC's 1e-4.
   double stall_tolerance = 1e-7;
   int max_iterations = 25;
+  // Pseudo-transient continuation when Newton's line search stalls (incremental.cpp): initial
+  // damping (relative to the tangent's diagonal) and iteration budget; 0 iterations: off.
+  double continuation_damping = 1.0;
+  int continuation_iterations = 200;
   int max_halvings = 8;
+  // Stress control: when an increment fails after max_halvings, continue with axial-strain
+  // increments sized to the load step (strain control finds the equilibria near a peak that the
+  // stress-controlled Newton misses) until q/P reaches the target or stops growing (LimitLoad).
+  bool strain_takeover = true;
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
@@ -60,7 +68,9 @@ struct IncrementRecord {
   double min_slip_work = 0;      // min over sliding contacts of -FT.d(u_t) / (<FN> a), >= 0 ok
 };
 
-enum class PathEnd { ReachedQmax, NoEquilibrium, Singular, VerificationFailed, MaxIncrements, Stopped };
+// LimitLoad: under stress control, q/P stopped growing (a peak or a plateau, found by the
+// strain-controlled increments that take over when a stress increment fails: StaticPath::run).
+enum class PathEnd { ReachedQmax, LimitLoad, NoEquilibrium, Singular, VerificationFailed, MaxIncrements, Stopped };
 const char* to_string(PathEnd e);
 
 // Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the
@@ -80,6 +90,8 @@ struct PathResult {
   PathEnd end = PathEnd::MaxIncrements;
   std::string reason;
   double q_end = 0;                      // q/P of the last accepted increment
+  double q_peak = 0;                     // largest q/P along the path
+  double takeover_q = -1;                // q/P where strain increments took over (-1: never)
   double pressure = 0;                   // P: the lateral stresses held
   double seconds = 0;             // wall time
   double cpu_seconds = 0;         // process CPU time over the run (all threads)

@@ -35,8 +35,10 @@ class TangentAssembler {
   // shift of the grain block; fixed_strain: a strain DOF index (0..2) that is prescribed, or -1.
   // dft_dh: per contact, the derivative of its tangential force with respect to the deflection
   // over the increment (contact_main_blocks); empty for none.
+  // damping: pseudo-transient term, damping x diag(approx) added to both matrices on every
+  // unknown (0 for a Newton matrix; incremental.cpp's continuation).
   void assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma, double shift,
-                int fixed_strain, SparseMatrix& exact, SparseMatrix& approx) const;
+                int fixed_strain, SparseMatrix& exact, SparseMatrix& approx, double damping = 0) const;
   const SparseMatrix& pattern() const { return pattern_; }
 
  private:
