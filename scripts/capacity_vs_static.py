@@ -41,7 +41,7 @@ def main():
         path = list(csv.DictReader(open(os.path.join(d, name + ".static.csv"))))
         last = path[-1]
         rows.append(dict(name=name, P=info["pressure"], kappa=info["kappa"], z_star=info["coordination"]["z_star"],
-                         q_static=st.get("q_over_P_end", float("nan")), reason=st.get("reason", "?"),
+                         q_static=st.get("q_over_P_peak", st.get("q_over_P_end", float("nan"))), reason=st.get("reason", "?"),
                          end=st.get("end", "?"), eps_a=float(last["eps_a"]), n_sliding=int(last["n_sliding"]),
                          n_open=int(last["n_open"]), increments=len(path) - 1, seconds=st.get("seconds", float("nan")),
                          q_cap=cap.get("q_over_p", float("nan")), q_cap_ub=cap.get("upper_bound", float("nan")),

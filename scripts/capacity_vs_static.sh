@@ -5,12 +5,14 @@
 # assembly friction) to 1 kPa and 100 Pa. One job at a time, OMP_NUM_THREADS=1. Finished runs are
 # kept (delete results/capacity_vs_static/ to redo). Then the table and the figure:
 #   scripts/capacity_vs_static.py results/capacity_vs_static  (markdown table, capacity_vs_static.png)
-# Usage: scripts/capacity_vs_static.sh [QUASIGRAN]    (default build/bin/quasigran)
+# Usage: [OUT=DIR] scripts/capacity_vs_static.sh [QUASIGRAN]    (default build/bin/quasigran, DIR results/capacity_vs_static)
+# The static end is the path's peak q/P (q_over_P_peak: the limit load, strain increments taking over
+# where stress increments fail).
 # docs/indeterminacy.md, "Capacity against the static solver's end of regime I", has the numbers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 QG=${1:-build/bin/quasigran}
-OUT=results/capacity_vs_static
+OUT=${OUT:-results/capacity_vs_static}
 mkdir -p "$OUT"
 export OMP_NUM_THREADS=1
 DQ=${DQ:-0.02}

@@ -324,7 +324,12 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
                   NewtonOutcome& res) {
   Trial& t = res.trial;
   double delta = set.continuation_damping;
-  for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance; ++it) {
+  // Given up early (the increment is then halved) when the damping has to grow past 1e4 (no
+  // step, however short, lowers the residual: a kink or no equilibrium nearby) or when 25
+  // iterations did not halve the residual (a crawl that the budget would not finish).
+  std::vector<double> history{t.merit};
+  for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance && delta <= 1e4; ++it) {
+    if (history.size() > 25 && t.merit > 0.5 * history[history.size() - 26]) break;
     Eigen::VectorXd step;
     LinearSolveInfo li;
     if (!tangent_step(b, t, load, set, a, delta, ws, step, li)) {
@@ -345,6 +350,7 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
     delta *= std::min(0.5, next.merit / t.merit);
     if (delta < 1e-8) delta = 0;
     t = std::move(next);
+    history.push_back(t.merit);
   }
 }
 
@@ -519,6 +525,24 @@ double takeover_strain(const std::vector<IncrementRecord>& rec, double gain) {
   return std::clamp(gain * de / ds, last, 100 * last);
 }
 
+// A line on stderr every progress_seconds: where the path is, its rate, and (stress control)
+// the time left to q-max at that rate.
+void report_progress(const PathSettings& set, const PathResult& out, std::chrono::steady_clock::time_point t0,
+                     std::chrono::steady_clock::time_point& last, bool by_strain) {
+  if (set.progress_seconds <= 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (std::chrono::duration<double>(now - last).count() < set.progress_seconds) return;
+  last = now;
+  const double elapsed = std::chrono::duration<double>(now - t0).count();
+  const IncrementRecord& r = out.records.back();
+  const double q0 = out.records.front().q_over_P;
+  const double rate = (r.q_over_P - q0) / elapsed;  // q/P per second
+  char left[64] = "";
+  if (!by_strain && set.unload_at.empty() && rate > 0) std::snprintf(left, sizeof left, ", ~%.0f s left", (set.q_max - r.q_over_P) / rate);
+  std::fprintf(stderr, "static: increment %zu, q/P %.4f, eps_a %.4e, eps_v %.3e, sliding %d, open %d, %.1f s%s\n",
+               out.records.size() - 1, r.q_over_P, r.eps_a, r.eps_v, r.n_sliding, r.n_open, elapsed, left);
+}
+
 PathResult StaticPath::run(const State& initial) const {
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
@@ -578,6 +602,7 @@ PathResult StaticPath::run(const State& initial) const {
   double last_step = step;
   int last_direction = direction;
   int gmres_before = 0, factors_before = 0;
+  auto last_report = t0;
   out.end = PathEnd::MaxIncrements;
   for (int inc = 0; inc < set.max_increments; ++inc) {
     if (set.stop_requested && *set.stop_requested) {
@@ -664,6 +689,7 @@ PathResult StaticPath::run(const State& initial) const {
     const double q_before = q;
     q = (strain_control || takeover) ? rec.q_over_P : q_target;
     out.q_peak = std::max(out.q_peak, q);
+    report_progress(set, out, t0, last_report, strain_control || takeover);
     load.sigma = l.sigma;
     if (strain_control || takeover) load.sigma[0] = rec.sigma[0];
     if (takeover) {

@@ -55,6 +55,7 @@ struct PathSettings {
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
   const bool* stop_requested = nullptr;
+  double progress_seconds = 5.0; // wall seconds between progress lines on stderr (<= 0: none)
 };
 
 struct IncrementRecord {
