@@ -693,8 +693,9 @@ PathResult StaticPath::run(const State& initial) const {
     load.sigma = l.sigma;
     if (strain_control || takeover) load.sigma[0] = rec.sigma[0];
     if (takeover) {
-      // A peak or a plateau: the strain step raised q/P by less than 1e-3 of the load step.
-      if (q < q_before + 1e-3 * nominal) {
+      // A peak or a plateau: the strain step raised q/P by less than 1e-3 of the load step (of
+      // the halved one, when strain steps had to be halved).
+      if (q < q_before + 1e-3 * step) {
         out.end = PathEnd::LimitLoad;
         char buf[300];
         std::snprintf(buf, sizeof buf, "q/P stopped growing at %.6g (eps_a %.6g): the limit load of the network "
