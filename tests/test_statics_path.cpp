@@ -92,7 +92,15 @@ TEST(StaticsPath, StressControlEndsAtTheLimitLoadThroughStrainIncrements) {
   EXPECT_GT(r.takeover_q, 2.0);
   EXPECT_LT(r.takeover_q, fcc_failure(kMu));
   EXPECT_NEAR(r.q_peak, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
+  EXPECT_LE(r.q_end, r.q_peak);
   for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-8);
+  // The lattice fails at its rigid capacity (closed form): the certificate says so.
+  ASSERT_TRUE(r.capacity.checked);
+  EXPECT_TRUE(r.capacity.at_capacity) << r.capacity.verdict << " (capacity " << r.capacity.q_over_P << ")";
+  const nlohmann::json j = to_json(r, set);
+  EXPECT_EQ(j["end"], "limit load");
+  EXPECT_DOUBLE_EQ(j["q_over_P_peak"].get<double>(), r.q_peak);
+  EXPECT_DOUBLE_EQ(j["strain_takeover_at"].get<double>(), r.takeover_q);
 }
 
 // Strain control passes the peak: q stays on the plateau of the failed lattice while the lateral

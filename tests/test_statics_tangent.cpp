@@ -206,10 +206,12 @@ TEST(StaticsTangent, ContinuationConvergesWhereNewtonStallsOnASoftMode) {
   for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-4);
   EXPECT_GT(r.records.back().q_over_P, 0.93);
   EXPECT_GT(r.records.back().n_sliding, 500);
+  EXPECT_GT(r.continuation_iterations, 0);  // it was needed, not just allowed
 
-  set.continuation_iterations = 0;  // Newton alone
-  set.max_halvings = 2;
+  set.continuation_iterations = 0;  // Newton alone, same halvings: stops where it did before (57)
   const PathResult n = StaticPath(set).run(s);
   EXPECT_EQ(n.end, PathEnd::NoEquilibrium) << n.reason;
-  EXPECT_LT(n.records.size(), 62u);
+  EXPECT_EQ(n.continuation_iterations, 0);
+  EXPECT_GE(n.records.size(), 50u);
+  EXPECT_LE(n.records.size(), 60u);
 }

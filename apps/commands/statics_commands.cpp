@@ -135,7 +135,8 @@ Command add_static_command(CLI::App& app) {
               j["rigid_capacity"] = {{"status", r.capacity.status}, {"q_over_P", r.capacity.q_over_P},
                                      {"upper_bound", r.capacity.upper_bound}, {"verdict", r.capacity.verdict}};
               std::printf("rigid-grain capacity of the network at q/P = %.6g (Ipopt, %s): q/P = %.6f (dual bound "
-                          "%.6f): %s\n", r.q_end, r.capacity.status.c_str(), r.capacity.q_over_P,
+                          "%.6f): %s\n", r.end == statics::PathEnd::LimitLoad ? r.q_peak : r.q_end,
+                          r.capacity.status.c_str(), r.capacity.q_over_P,
                           r.capacity.upper_bound, r.capacity.verdict.c_str());
             }
             if (!a->output.empty()) {

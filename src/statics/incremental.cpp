@@ -219,6 +219,7 @@ struct Workspace {
   Eigen::VectorXd scale;
   double pressure = 0;                 // P of the residual's scaling
   int lu_solves = 0;
+  int continuation_iterations = 0;
   double assembly_seconds = 0;
   Workspace(const Network& net, Eigen::VectorXd s) : assembler(net), solver(assembler.pattern(), s), scale(s) {}
 };
@@ -327,9 +328,11 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
   // Given up early (the increment is then halved) when the damping has to grow past 1e4 (no
   // step, however short, lowers the residual: a kink or no equilibrium nearby) or when 25
   // iterations did not halve the residual (a crawl that the budget would not finish).
-  std::vector<double> history{t.merit};
+  std::vector<double> history{t.merit};  // the current point's merit at every iteration, rejected ones too
+  Trial best = t;                         // lowest max residual seen (the convergence test's norm)
   for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance && delta <= 1e4; ++it) {
     if (history.size() > 25 && t.merit > 0.5 * history[history.size() - 26]) break;
+    ++ws.continuation_iterations;
     Eigen::VectorXd step;
     LinearSolveInfo li;
     if (!tangent_step(b, t, load, set, a, delta, ws, step, li)) {
@@ -341,8 +344,10 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
     if (debug_level() >= 1)
       std::fprintf(stderr, "continuation it %d: delta %.3g, scaled %.3e -> %.3e, merit %.3e -> %.3e, gmres %d%s\n", it,
                    delta, t.scaled, next.scaled, t.merit, next.merit, li.iterations, li.refactored ? ", refactored" : "");
+    if (next.scaled < best.scaled) best = next;
     if (!(next.merit < t.merit)) {  // too long a step for the model: more damping, same point
       delta = std::max(4 * delta, 1e-6);
+      history.push_back(t.merit);
       continue;
     }
     // Less damping after every success, faster than the residual falls when it falls slowly (a
@@ -352,6 +357,7 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
     t = std::move(next);
     history.push_back(t.merit);
   }
+  if (t.scaled >= set.tolerance && best.scaled < t.scaled) t = std::move(best);
 }
 
 NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set, double a, double P,
@@ -408,7 +414,7 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
   }
   res.trial = std::move(t);
   // Newton stalled or ran out of iterations (slow descent at lambda ~ 1/8 is the same soft mode).
-  if (!res.converged && !res.singular && set.continuation_iterations > 0) {
+  if (!res.converged && !res.singular && res.trial.scaled >= set.stall_tolerance && set.continuation_iterations > 0) {
     continuation(b, load, set, a, ws, res);
     res.converged = res.trial.scaled < set.tolerance;
   }
@@ -598,6 +604,8 @@ PathResult StaticPath::run(const State& initial) const {
   int halvings = 0;
   Eigen::VectorXd last_dq;
   bool takeover = false;  // stress control continued by strain increments (PathSettings::strain_takeover)
+  int flat_steps = 0;     // consecutive takeover steps that did not raise q/P
+  double last_e1 = 0;     // prescribed strain of the last accepted takeover increment (its predictor)
   out.q_peak = q;
   double last_step = step;
   int last_direction = direction;
@@ -635,7 +643,8 @@ PathResult StaticPath::run(const State& initial) const {
     }
     // Previous increment as predictor, scaled by the ratio of the load steps (same direction only).
     Eigen::VectorXd guess;
-    if (last_dq.size() && last_direction == direction) guess = (step / last_step) * last_dq;
+    if (takeover && last_dq.size() && last_e1 > 0) guess = (l.e1 / last_e1) * last_dq;
+    else if (!takeover && last_dq.size() && last_direction == direction) guess = (step / last_step) * last_dq;
     NewtonOutcome nw = newton(b, l, set, a, P, guess, ws);
     if (!nw.converged) {
       if (halvings < set.max_halvings) {
@@ -656,16 +665,23 @@ PathResult StaticPath::run(const State& initial) const {
       }
       out.end = nw.singular ? PathEnd::Singular : PathEnd::NoEquilibrium;
       char buf[400];
-      std::snprintf(buf, sizeof buf,
-                    "no equilibrium of the network found from q/P = %.6g towards %.6g (increment halved %d times, "
-                    "last scaled residual %.3g): the network cannot carry the load (end of regime I)",
-                    q, strain_control ? q : q_target, halvings, nw.trial.scaled);
+      if (takeover)
+        std::snprintf(buf, sizeof buf,
+                      "no equilibrium of the network found from q/P = %.6g for an axial strain increment of %.3g "
+                      "(strain increments took over at q/P = %.6g; halved %d times, last scaled residual %.3g)",
+                      q, l.e1, out.takeover_q, halvings, nw.trial.scaled);
+      else
+        std::snprintf(buf, sizeof buf,
+                      "no equilibrium of the network found from q/P = %.6g towards %.6g (increment halved %d times, "
+                      "last scaled residual %.3g): the network cannot carry the load (end of regime I)",
+                      q, strain_control ? q : q_target, halvings, nw.trial.scaled);
       out.reason = buf;
       break;
     }
     const Base before = b;
     accept(b, nw.trial);
     last_dq = nw.trial.dq;
+    last_e1 = takeover ? l.e1 : 0.0;
     last_step = step;
     last_direction = direction;
     IncrementRecord rec = verify(before, b, nw.trial, l, P, L0, V0);
@@ -693,9 +709,10 @@ PathResult StaticPath::run(const State& initial) const {
     load.sigma = l.sigma;
     if (strain_control || takeover) load.sigma[0] = rec.sigma[0];
     if (takeover) {
-      // A peak or a plateau: the strain step raised q/P by less than 1e-3 of the load step (of
-      // the halved one, when strain steps had to be halved).
-      if (q < q_before + 1e-3 * step) {
+      // A peak or a plateau: two strain steps in a row raised q/P by less than 1e-3 of the load
+      // step (of the halved one, when strain steps had to be halved).
+      flat_steps = q < q_before + 1e-3 * step ? flat_steps + 1 : 0;
+      if (flat_steps >= 2) {  // two in a row: one dip can be a local rearrangement
         out.end = PathEnd::LimitLoad;
         char buf[300];
         std::snprintf(buf, sizeof buf, "q/P stopped growing at %.6g (eps_a %.6g): the limit load of the network "
@@ -749,6 +766,7 @@ PathResult StaticPath::run(const State& initial) const {
   out.factorizations = ws.solver.factorizations();
   out.gmres_iterations = ws.solver.gmres_iterations();
   out.lu_solves = ws.lu_solves;
+  out.continuation_iterations = ws.continuation_iterations;
   out.factor_seconds = ws.solver.factor_seconds();
   out.gmres_seconds = ws.solver.gmres_seconds();
   out.assembly_seconds = ws.assembly_seconds;
@@ -787,6 +805,7 @@ nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
   j["factorizations"] = r.factorizations;
   j["gmres_iterations"] = r.gmres_iterations;
   j["lu_solves"] = r.lu_solves;
+  j["continuation_iterations"] = r.continuation_iterations;
   j["factor_seconds"] = r.factor_seconds;
   j["gmres_seconds"] = r.gmres_seconds;
   j["assembly_seconds"] = r.assembly_seconds;
@@ -802,7 +821,7 @@ nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
   j["settings"] = {{"control", s.control == PathControl::Stress ? "stress" : "strain"},
                    {"q_max", s.q_max}, {"dq", s.dq}, {"deps", s.deps}, {"unload_at", s.unload_at},
                    {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings},
-                   {"strain_takeover", s.strain_takeover}, {"continuation_iterations", s.continuation_iterations}};
+                   {"strain_takeover", s.strain_takeover}, {"continuation_budget", s.continuation_iterations}};
   return j;
 }
 

@@ -97,6 +97,7 @@ struct PathResult {
   double seconds = 0;             // wall time
   double cpu_seconds = 0;         // process CPU time over the run (all threads)
   int factorizations = 0, gmres_iterations = 0, lu_solves = 0;
+  int continuation_iterations = 0;        // pseudo-transient continuation iterations (incremental.cpp)
   double factor_seconds = 0, gmres_seconds = 0, assembly_seconds = 0;  // wall time of each part
   double setup_seconds = 0;      // pattern, slots and symbolic analysis (once per path)
   int active_grains = 0, contacts = 0;
