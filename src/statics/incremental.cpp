@@ -554,7 +554,13 @@ PathResult StaticPath::run(const State& initial) const {
   const std::clock_t c0 = std::clock();
   const PathSettings& set = settings_;
   PathResult out;
-  const double P = require_equilibrium(initial);
+  const double mean = require_equilibrium(initial);
+  const Mat3 sigma0 = contact_stress(initial);
+  // The lateral stresses held, the state's own; P (SPEC §3: sigma_2 = sigma_3 = P, q = sigma_1 - P)
+  // is their mean, also for a state that starts deviatoric (one written mid-path). A network with
+  // no lateral stress at all (a chain along axis 1) keeps the mean stress as its scale.
+  const double lateral = 0.5 * (sigma0(1, 1) + sigma0(2, 2));
+  const double P = lateral > 1e-6 * mean ? lateral : mean;
   out.pressure = P;
   Base b;
   b.state = initial;
@@ -582,9 +588,6 @@ PathResult StaticPath::run(const State& initial) const {
   out.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
   const Vec3 L0 = initial.cell.L;
   const double V0 = initial.cell.volume();
-  const Mat3 sigma0 = contact_stress(initial);
-  // The lateral stresses held: the state's own (P within the equilibrium tolerance).
-  const double lateral = 0.5 * (sigma0(1, 1) + sigma0(2, 2));
 
   Loading load;
   load.sigma = Vec3(sigma0(0, 0), lateral, lateral);
