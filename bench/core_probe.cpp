@@ -1,35 +1,62 @@
-// What two threads can gain on this machine at all: every thread runs the same FMA-bound loop
-// (128 independent lanes, no memory traffic, no sharing), once with 1 thread and once with 2.
-// Speed-up = 2 x t(1 thread) / t(2 threads): 2.0 on two free cores; less when the single thread
-// runs at a higher (boost) clock than two, or when the two vCPUs share a core. It bounds the MD
+// What two threads can gain on this machine at all, for two kinds of work with no sharing:
+// - "fma": every thread runs the same FMA-bound loop (128 independent lanes, no memory traffic);
+// - "stream": every thread streams over its own two arrays of 256 KB (a = 0.5 a + 1e-9 b), cache
+//   resident, as the MD loops read and write per-grain and per-pair arrays.
+// Each is timed with 1 thread, then with 2 (each doing the 1-thread work); speed-up = 2 x t(1) /
+// t(2 threads, the slower). 2.0 on two independent cores; less when the lone thread runs at a
+// higher (boost) clock, or when the two vCPUs share caches or bandwidth. It bounds the MD
 // engine's 1 -> 2 thread speed-up measured at the same moment (bench/thread_scaling.sh).
-// Usage: core_probe [ITERATIONS]   (default 8e9 lane-updates per thread)
+// Usage: core_probe   (prints one JSON line)
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <initializer_list>
+#include <vector>
 
-int main(int argc, char** argv) {
-  const long n = argc > 1 ? std::atol(argv[1]) : 8000000000L;
-  double seconds[2] = {0, 0};
-  for (int threads : {1, 2}) {
-    double sink = 0;
-    const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+double fma_seconds(int threads) {
+  const long n = 8000000000L;  // lane updates per thread
+  double sink = 0;
+  const auto t0 = std::chrono::steady_clock::now();
 #pragma omp parallel num_threads(threads) reduction(+ : sink)
-    {
-      double a[128];
-      for (int k = 0; k < 128; ++k) a[k] = 1.0 + 1e-9 * (k + omp_get_thread_num());
-      for (long i = 0; i < n / 128; ++i)
+  {
+    double a[128];
+    for (int k = 0; k < 128; ++k) a[k] = 1.0 + 1e-9 * (k + omp_get_thread_num());
+    for (long i = 0; i < n / 128; ++i)
 #pragma omp simd
-        for (int k = 0; k < 128; ++k) a[k] = a[k] * 0.999999999 + 1e-9;
-      for (int k = 0; k < 128; ++k) sink += a[k];
-    }
-    seconds[threads - 1] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (sink != sink) return 1;  // keeps the loop
+      for (int k = 0; k < 128; ++k) a[k] = a[k] * 0.999999999 + 1e-9;
+    for (int k = 0; k < 128; ++k) sink += a[k];
   }
-  std::printf("{\"seconds_1_thread\": %.4f, \"seconds_2_threads\": %.4f, \"speedup\": %.3f}\n", seconds[0],
-              seconds[1], 2 * seconds[0] / seconds[1]);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sink == sink ? s : -1;  // the sink keeps the loop
+}
+
+double stream_seconds(int threads) {
+  const std::size_t n = 256 * 1024 / sizeof(double);
+  const int reps = 20000;
+  double slowest = 0, sink = 0;
+#pragma omp parallel num_threads(threads) reduction(max : slowest) reduction(+ : sink)
+  {
+    std::vector<double> a(n, 1.0), b(n, 2.0);  // first touch by the thread that uses them
+#pragma omp barrier
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < reps; ++r)
+      for (std::size_t i = 0; i < n; ++i) a[i] = 0.5 * a[i] + 1e-9 * b[i];
+    slowest = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    sink += a[n / 2];
+  }
+  return sink == sink ? slowest : -1;
+}
+
+}  // namespace
+
+int main() {
+  const double f1 = fma_seconds(1), f2 = fma_seconds(2);
+  const double s1 = stream_seconds(1), s2 = stream_seconds(2);
+  std::printf("{\"fma_1\": %.4f, \"fma_2\": %.4f, \"speedup\": %.3f, \"stream_1\": %.4f, \"stream_2\": %.4f, "
+              "\"stream_speedup\": %.3f}\n", f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2);
   return 0;
 }
