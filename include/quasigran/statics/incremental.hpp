@@ -38,9 +38,11 @@ struct PathSettings {
   std::vector<double> unload_at; // q/P turning points: unload to q = 0, then load again
   int max_increments = 100000;
   double tolerance = 1e-9;       // Newton: max scaled residual (force / a^2 P, torque / a^3 P, stress / P)
-  // Accepted when Newton stalls (no descent at a kink of the Coulomb projection: a contact exactly
-  // at |ft| = mu fn flipping between sticking and sliding): still 1e3 below SPEC's 1e-4.
-  double stall_tolerance = 1e-7;
+  // Accepted when Newton and the continuation stall (no descent at a kink of the Coulomb
+  // projection: a contact exactly at |ft| = mu fn flipping between sticking and sliding): still
+  // 100x below SPEC's 1e-4. At 1e-7 the 4000-grain C path stopped at q/P 0.053 on a residual of
+  // 1.04e-7 (docs/static-solver.md).
+  double stall_tolerance = 1e-6;
   int max_iterations = 25;
   // Pseudo-transient continuation when Newton's line search stalls (incremental.cpp): initial
   // damping (relative to the tangent's diagonal) and iteration budget; 0 iterations: off.
