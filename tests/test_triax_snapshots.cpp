@@ -5,6 +5,7 @@
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/md/triaxial.hpp"
 #include "quasigran/statics/network.hpp"
+#include "state_compare.hpp"
 
 #include <gtest/gtest.h>
 
@@ -18,6 +19,7 @@
 #include <vector>
 
 using namespace qg;
+using namespace qg::test;
 namespace fs = std::filesystem;
 
 namespace {
@@ -47,31 +49,6 @@ struct Saved {
 
 Mat3 full_stress(const State& s) { return contact_stress(s) + kinetic_stress(s); }
 
-void expect_same_state(const State& a, const State& b) {
-  ASSERT_EQ(a.grains.size(), b.grains.size());
-  for (std::size_t k = 0; k < a.grains.size(); ++k) {
-    EXPECT_EQ(a.grains.x[k], b.grains.x[k]);
-    EXPECT_EQ(a.grains.v[k], b.grains.v[k]);
-    EXPECT_EQ(a.grains.w[k], b.grains.w[k]);
-    EXPECT_EQ(a.grains.r[k], b.grains.r[k]);
-  }
-  EXPECT_EQ(a.cell.L, b.cell.L);
-  EXPECT_EQ(a.time, b.time);
-  ASSERT_EQ(a.contacts.size(), b.contacts.size());
-  for (std::size_t k = 0; k < a.contacts.size(); ++k) {
-    const auto &c = a.contacts[k], &d = b.contacts[k];
-    EXPECT_EQ(c.i, d.i);
-    EXPECT_EQ(c.j, d.j);
-    EXPECT_EQ(c.h, d.h);
-    EXPECT_EQ(c.fn, d.fn);
-    EXPECT_EQ(c.ft, d.ft);
-    EXPECT_EQ(c.sliding, d.sliding);
-  }
-  for (int ax = 0; ax < 3; ++ax) {
-    EXPECT_EQ(a.control.axis[ax].mode, b.control.axis[ax].mode);
-    EXPECT_EQ(a.control.axis[ax].value, b.control.axis[ax].value);
-  }
-}
 
 }  // namespace
 

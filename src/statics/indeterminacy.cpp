@@ -474,6 +474,19 @@ struct AdmissibleBoundaryDistance::Factor {
   std::vector<ContactStatus> status;  // per network contact
   std::vector<Eigen::Vector2d> slip_t;// per network contact: slip direction in (t1, t2) (sliding)
   std::vector<Vec3d> y0;              // per result entry: f0_c in weighted unknowns
+
+  // P x = x - A^T E_1 R11^-1 R11^-T E_1^T A x: x's component in the null space of A (self-stresses).
+  Eigen::VectorXd project(const Eigen::VectorXd& x) const {
+    const Eigen::VectorXd Ax = Aw * x;
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(r);
+    for (int i = 0; i < static_cast<int>(pos.size()); ++i)
+      if (pos[i] >= 0) g[pos[i]] = Ax[i];
+    const Eigen::VectorXd xx = L.triangularView<Eigen::Lower>().solve(g);
+    const Eigen::VectorXd yy = R11.triangularView<Eigen::Upper>().solve(xx);
+    Eigen::VectorXd w = Eigen::VectorXd::Zero(Aw.rows());
+    for (int q = 0; q < r; ++q) w[perm[q]] = yy[q];
+    return x - Eigen::VectorXd(Aw.transpose() * w);
+  }
 };
 
 AdmissibleBoundaryDistance::~AdmissibleBoundaryDistance() { delete factor_; }
@@ -749,7 +762,7 @@ Eigen::VectorXd AdmissibleBoundaryDistance::minimizing_self_stress(int k) const 
   if (!factor_ || info_ != Info::Success) throw Error("minimizing_self_stress: nothing computed");
   const ContactBoundaryDistance& cd = result_.contacts.at(static_cast<std::size_t>(k));
   const Factor& F = *factor_;
-  const int n = static_cast<int>(F.Aw.cols()), m = static_cast<int>(F.Aw.rows());
+  const int n = static_cast<int>(F.Aw.cols());
   Eigen::VectorXd z = Eigen::VectorXd::Zero(n);
   if (cd.block_rank == 0 || !std::isfinite(cd.distance)) return Eigen::VectorXd();
   // Rebuild P_cc and its pseudo-inverse, z = E_c W (p - y0).
@@ -760,15 +773,7 @@ Eigen::VectorXd AdmissibleBoundaryDistance::minimizing_self_stress(int k) const 
   for (int a = 0; a < kk; ++a) {
     e.setZero();
     e[first + a] = 1;
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(F.r);
-    const Eigen::VectorXd Ae = F.Aw * e;
-    for (int i = 0; i < m; ++i)
-      if (F.pos[i] >= 0) g[F.pos[i]] = Ae[i];
-    const Eigen::VectorXd xx = F.L.triangularView<Eigen::Lower>().solve(g);
-    const Eigen::VectorXd yy = F.R11.triangularView<Eigen::Upper>().solve(xx);
-    Eigen::VectorXd w = Eigen::VectorXd::Zero(m);
-    for (int q = 0; q < F.r; ++q) w[F.perm[q]] = yy[q];
-    const Eigen::VectorXd col = e - Eigen::VectorXd(F.Aw.transpose() * w);  // P e
+    const Eigen::VectorXd col = F.project(e);  // P e
     for (int b = 0; b < kk; ++b) Pc(b, a) = col[first + b];
   }
   Eigen::SelfAdjointEigenSolver<Mat3d> es(0.5 * (Pc + Pc.transpose()));
@@ -780,16 +785,7 @@ Eigen::VectorXd AdmissibleBoundaryDistance::minimizing_self_stress(int k) const 
   for (int a = kk; a < 3; ++a) v[a] = 0;
   const Vec3d zc = Wp * v;
   for (int a = 0; a < kk; ++a) z[first + a] = zc[a];
-  // d = P z = z - A^T E_1 R11^-1 R11^-T E_1^T A z.
-  const Eigen::VectorXd Az = F.Aw * z;
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(F.r);
-  for (int i = 0; i < m; ++i)
-    if (F.pos[i] >= 0) g[F.pos[i]] = Az[i];
-  const Eigen::VectorXd xx = F.L.triangularView<Eigen::Lower>().solve(g);
-  const Eigen::VectorXd yy = F.R11.triangularView<Eigen::Upper>().solve(xx);
-  Eigen::VectorXd w = Eigen::VectorXd::Zero(m);
-  for (int q = 0; q < F.r; ++q) w[F.perm[q]] = yy[q];
-  const Eigen::VectorXd dy = z - Eigen::VectorXd(F.Aw.transpose() * w);
+  const Eigen::VectorXd dy = F.project(z);  // d = P z
   // Weighted unknowns -> contact forces in G's rows.
   Eigen::VectorXd d = Eigen::VectorXd::Zero(F.rows);
   for (std::size_t c = 0; c < F.contact_unknown.size(); ++c) {
