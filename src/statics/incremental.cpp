@@ -129,20 +129,22 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
   t.R = g;
   for (int k = 0; k < 3; ++k) t.R[d.strain(k)] = -virial[k] + t.volume * load.sigma[k];
   if (load.axis1_fixed) t.R[d.strain(0)] = 0;
-  double fmax = 0, tmax = 0;
+  // Scaled residual entries (force / a^2 P, torque / a^3 P, stress / P): their largest per grain
+  // or axis is the convergence test, their RMS the continuation's merit.
+  const double fs = 1 / (a * a * P), ts = fs / a, ss = 1 / (t.volume * P);
+  double worst = 0, sum = 0;
   for (int ag = 0; ag < d.active; ++ag) {
-    fmax = std::max(fmax, t.R.segment<3>(d.translation(ag)).norm());
-    if (d.rotations) tmax = std::max(tmax, t.R.segment<3>(d.rotation(ag)).norm());
+    const double f2 = t.R.segment<3>(d.translation(ag)).squaredNorm() * fs * fs;
+    const double t2 = d.rotations ? t.R.segment<3>(d.rotation(ag)).squaredNorm() * ts * ts : 0.0;
+    worst = std::max({worst, f2, t2});
+    sum += f2 + t2;
   }
-  double smax = 0;
-  for (int k = 0; k < 3; ++k) smax = std::max(smax, std::abs(t.R[d.strain(k)]) / t.volume);
-  t.scaled = std::max({fmax / (a * a * P), tmax / (a * a * a * P), smax / P});
-  double sum = 0;
-  for (int ag = 0; ag < d.active; ++ag) {
-    sum += t.R.segment<3>(d.translation(ag)).squaredNorm() / std::pow(a * a * P, 2);
-    if (d.rotations) sum += t.R.segment<3>(d.rotation(ag)).squaredNorm() / std::pow(a * a * a * P, 2);
+  for (int k = 0; k < 3; ++k) {
+    const double s2 = t.R[d.strain(k)] * t.R[d.strain(k)] * ss * ss;
+    worst = std::max(worst, s2);
+    sum += s2;
   }
-  for (int k = 0; k < 3; ++k) sum += std::pow(t.R[d.strain(k)] / (t.volume * P), 2);
+  t.scaled = std::sqrt(worst);
   t.merit = std::sqrt(sum / d.size());
   return t;
 }
@@ -217,7 +219,6 @@ struct Workspace {
   TangentSolver solver;
   SparseMatrix exact, approx;
   Eigen::VectorXd scale;
-  double pressure = 0;                 // P of the residual's scaling
   int lu_solves = 0;
   int continuation_iterations = 0;
   double assembly_seconds = 0;
@@ -321,7 +322,7 @@ bool tangent_step(const Base& b, const Trial& t, const Loading& load, const Path
 // along it is long, crosses Coulomb kinks and the line search stalls at lambda ~ 1/4 (the linear
 // model holds only in a tiny region). The damping bounds the motion along such modes per
 // iteration, like an implicit overdamped dynamics, while the stiff part is solved as by Newton.
-void continuation(const Base& b, const Loading& load, const PathSettings& set, double a, Workspace& ws,
+void continuation(const Base& b, const Loading& load, const PathSettings& set, double a, double P, Workspace& ws,
                   NewtonOutcome& res) {
   Trial& t = res.trial;
   double delta = set.continuation_damping;
@@ -339,7 +340,7 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
       res.singular = true;
       return;
     }
-    Trial next = evaluate(b, t.dq + step, load, a, ws.pressure);
+    Trial next = evaluate(b, t.dq + step, load, a, P);
     ++res.iterations;
     if (debug_level() >= 1)
       std::fprintf(stderr, "continuation it %d: delta %.3g, scaled %.3e -> %.3e, merit %.3e -> %.3e, gmres %d%s\n", it,
@@ -415,7 +416,7 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
   res.trial = std::move(t);
   // Newton stalled or ran out of iterations (slow descent at lambda ~ 1/8 is the same soft mode).
   if (!res.converged && !res.singular && res.trial.scaled >= set.stall_tolerance && set.continuation_iterations > 0) {
-    continuation(b, load, set, a, ws, res);
+    continuation(b, load, set, a, P, ws, res);
     res.converged = res.trial.scaled < set.tolerance;
   }
   if (!res.converged && res.trial.scaled < set.stall_tolerance) res.converged = true;
@@ -584,7 +585,6 @@ PathResult StaticPath::run(const State& initial) const {
   }
   const auto ts = std::chrono::steady_clock::now();
   Workspace ws(b.net, residual_scale(b.net, a, P));
-  ws.pressure = P;
   out.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
   const Vec3 L0 = initial.cell.L;
   const double V0 = initial.cell.volume();
@@ -723,35 +723,19 @@ PathResult StaticPath::run(const State& initial) const {
         out.reason = buf;
         break;
       }
-      if (halvings > 0) {
-        step = std::min(nominal, 2 * step);
-        --halvings;
-      }
-      if (q >= set.q_max - 1e-9 * std::max(1.0, set.q_max)) {
-        out.end = PathEnd::ReachedQmax;
-        out.reason = "reached q-max";
-        break;
-      }
-      continue;
     }
     // Grow the step back after a success.
     if (halvings > 0) {
       step = std::min(nominal, 2 * step);
       --halvings;
     }
-    if (strain_control) {
-      if (q >= set.q_max) {
-        out.end = PathEnd::ReachedQmax;
-        out.reason = "reached q-max";
-        break;
-      }
-      continue;
-    }
-    if (final_step) {
+    const bool by_strain = strain_control || takeover;
+    if (by_strain ? q >= set.q_max - 1e-9 * std::max(1.0, set.q_max) : final_step) {
       out.end = PathEnd::ReachedQmax;
       out.reason = "reached q-max";
       break;
     }
+    if (by_strain) continue;
     if (next_turn < turns.size()) {
       if (direction > 0 && q >= turns[next_turn]) direction = -1;
       else if (direction < 0 && q <= 0.0) direction = 1, ++next_turn;  // q was snapped onto the goal
