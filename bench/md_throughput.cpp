@@ -68,6 +68,7 @@ void agitate(State& s) {
 }
 
 double g_final_pressure = 0;
+std::string g_shares;  // the pair loop's work split at the end of the run (Engine::pair_split)
 double g_cpu_seconds = 0;  // process CPU time of the timed steps (all threads)
 
 double cpu_now() {
@@ -107,6 +108,9 @@ double throughput(const State& start, int threads, long steps, double dt) {
   g_cpu_seconds = cpu_now() - c0;
   g_final_pressure = e.stress().trace() / 3;
   g_checksum = checksum(s.grains);
+  g_shares.clear();
+  for (double share : e.pair_split().shares())
+    g_shares += (g_shares.empty() ? "" : ", ") + std::to_string(share).substr(0, 5);
   return static_cast<double>(steps) * static_cast<double>(s.grains.size()) / sec;
 }
 
@@ -153,10 +157,11 @@ int main(int argc, char** argv) {
       const double rate = throughput(s, only_threads, steps, dt);
       // per CPU second: on a busy machine a 1-thread run's CPU time is steadier than its wall time
       std::printf("{\"grains\": %zu, \"steps\": %ld, \"threads\": %d, \"particle_steps_per_s\": %.4g, "
-                  "\"particle_steps_per_cpu_s\": %.4g, \"pressure_after_run\": %.17g, \"checksum\": \"%016llx\"}\n",
+                  "\"particle_steps_per_cpu_s\": %.4g, \"pressure_after_run\": %.17g, \"checksum\": \"%016llx\", "
+                  "\"pair_shares\": [%s]}\n",
                   s.grains.size(), steps, only_threads, rate,
                   static_cast<double>(steps) * static_cast<double>(s.grains.size()) / g_cpu_seconds, g_final_pressure,
-                  static_cast<unsigned long long>(g_checksum));
+                  static_cast<unsigned long long>(g_checksum), g_shares.c_str());
       return 0;
     }
     const double one = throughput(s, 1, steps, dt);

@@ -10,6 +10,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <numeric>
 #include <set>
 
 using namespace qg;
@@ -223,12 +224,17 @@ TEST(Engine, VerletListCompleteUnderCellDeformation) {
   }
 }
 
-// Runs a dense packing for a few hundred steps with the given thread count.
-State short_run(int threads, const State& start) {
+// Runs a dense packing for a few hundred steps with the given thread count, the threads' work
+// split starting from `shares` (empty: equal).
+State short_run(int threads, const State& start, const std::vector<double>& shares = {}) {
   omp_set_num_threads(threads);
   State s = start;
   for (auto& a : s.control.axis) a = {AxisMode::Stress, 150e3};
   md::Engine e(s);
+  if (!shares.empty()) {
+    e.set_thread_shares(shares);
+    EXPECT_NEAR(e.pair_split().shares()[0], shares[0] / std::accumulate(shares.begin(), shares.end(), 0.0), 1e-12);
+  }
   e.run(400);
   e.write_back();
   omp_set_num_threads(2);
@@ -239,7 +245,10 @@ TEST(Engine, BitwiseIdenticalForAnyThreadCount) {
   const State start = shipped();
   const State one = short_run(1, start), again = short_run(1, start), two = short_run(2, start),
               three = short_run(3, start);
-  for (const State* other : {&again, &two, &three}) {
+  // Lopsided splits (the balancer moves them from there, by the threads' timings): who computes
+  // a block must not change what it computes.
+  const State skewed2 = short_run(2, start, {0.9, 0.1}), skewed3 = short_run(3, start, {1, 1, 8});
+  for (const State* other : {&again, &two, &three, &skewed2, &skewed3}) {
     ASSERT_EQ(one.contacts.size(), other->contacts.size());
     for (std::size_t k = 0; k < one.grains.size(); ++k) {
       ASSERT_EQ(one.grains.x[k], other->grains.x[k]);

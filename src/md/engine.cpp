@@ -5,13 +5,24 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 namespace qg::md {
 
 namespace {
 
-constexpr std::size_t kChunk = 256;  // fixed reduction blocks: sums independent of thread count
+// Fixed reduction blocks, of pairs and of grains: every sum is taken per block and the blocks
+// are added in order, so results do not depend on the thread count or on the work split.
+// Grain blocks are small so that the split can move in steps of ~1.5% of a 4000-grain packing.
+constexpr std::size_t kChunk = 256, kGrainChunk = 64;
+// Steps between two moves of the work split (WorkSplit::end_step): long enough to average out
+// timer noise (a 4000-grain step is ~0.1-0.3 ms), short enough to follow a vCPU that slows down.
+constexpr int kBalanceWindow = 64;
 
-std::size_t chunk_count(std::size_t n) { return (n + kChunk - 1) / kChunk; }
+std::size_t chunk_count(std::size_t n, std::size_t chunk = kChunk) { return (n + chunk - 1) / chunk; }
+
+// Seconds on a monotonic clock (omp_get_wtime: a vDSO call, ~20 ns).
+double now() { return omp_get_wtime(); }
 
 }  // namespace
 
@@ -148,19 +159,23 @@ void Engine::rebuild() {
 
 void Engine::step() {
   auto& g = state_.grains;
-  const long n = static_cast<long>(g.size());
   const double dt = dt_, hdt = 0.5 * dt_;
   update_strain_rate();
   const Vec3 stretch = Vec3::Ones() - dt * eps_dot_;
   state_.cell.L = state_.cell.L.cwiseProduct(stretch);
-  double max_d2 = 0;
   bool rebuilt = false;
+  const int threads = prepare_split();
   // One parallel region per step: half kick and drift, the list check, pair forces, gather and
-  // half kick, ordered by the implicit barriers of the drift and pair loops (two per step).
-#pragma omp parallel
+  // half kick, ordered by two barriers. Each thread works on its own contiguous blocks
+  // (WorkSplit), the same from step to step.
+#pragma omp parallel num_threads(threads)
   {
-#pragma omp for schedule(static) reduction(max : max_d2)
-    for (long k = 0; k < n; ++k) {
+    const int t = omp_get_thread_num(), team = omp_get_num_threads();
+    const double t0 = now();
+    double max_d2 = 0;
+    const auto mine = grain_split_.range(t, team);
+    const std::size_t n = g.size();
+    for (std::size_t k = mine.begin * kGrainChunk; k < std::min(n, mine.end * kGrainChunk); ++k) {
       g.v[k] += hdt * inv_mass_[k] * force_[k];
       g.w[k] += hdt * inv_inertia_[k] * torque_[k];
       const Vec3 du = dt * g.v[k];
@@ -168,9 +183,14 @@ void Engine::step() {
       max_d2 = std::max(max_d2, displacement_[k].squaredNorm());
       g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
     }
-    // Every thread takes the same decision from the reduced maximum: no barrier unless the
-    // list is rebuilt (rarely), by one thread.
-    if (needs_rebuild(std::sqrt(max_d2))) {
+    thread_max_[t].value = max_d2;
+    const double drift_seconds = now() - t0;
+#pragma omp barrier
+    // Every thread takes the same decision from the same maximum: no barrier unless the list
+    // is rebuilt (rarely), by one thread.
+    double max_all = 0;
+    for (int k = 0; k < team; ++k) max_all = std::max(max_all, thread_max_[k].value);
+    if (needs_rebuild(std::sqrt(max_all))) {
 #pragma omp barrier
       // (all threads have decided before the list and the reference cell change)
 #pragma omp single
@@ -178,15 +198,41 @@ void Engine::step() {
         rebuild();
         rebuilt = true;
         begin_reductions();
+        pair_split_.resize(threads, chunk_count(pairs_.size()));
       }
     }
-    pair_force_chunks(dt);
-    gather_chunks(hdt);  // no barrier at its end: the region's end is one
+    if (t == 0) max_displacement_ = rebuilt ? 0.0 : std::sqrt(max_all);
+    const double t1 = now();
+    pair_force_chunks(dt, pair_split_.range(t, team));
+    pair_split_.record(t, now() - t1);
+#pragma omp barrier
+    const double t2 = now();
+    gather_chunks(hdt, mine);
+    grain_split_.record(t, drift_seconds + now() - t2);
   }
-  if (!rebuilt) max_displacement_ = std::sqrt(max_d2);
+  end_split_step();
   finish_reductions(dt);
   state_.time += dt;
   ++steps_;
+}
+
+int Engine::prepare_split() {
+  const int threads = std::max(omp_get_max_threads(), 1);
+  if (static_cast<int>(thread_max_.size()) < threads) thread_max_.resize(static_cast<std::size_t>(threads));
+  pair_split_.resize(threads, chunk_count(pairs_.size()));
+  grain_split_.resize(threads, chunk_count(state_.grains.size(), kGrainChunk));
+  return threads;
+}
+
+void Engine::end_split_step() {
+  pair_split_.end_step(kBalanceWindow);
+  grain_split_.end_step(kBalanceWindow);
+}
+
+void Engine::set_thread_shares(const std::vector<double>& shares) {
+  prepare_split();
+  pair_split_.set_shares(shares);
+  grain_split_.set_shares(shares);
 }
 
 void Engine::set_pair_constants(PairList& P) const {
@@ -201,7 +247,8 @@ void Engine::set_pair_constants(PairList& P) const {
 }
 
 void Engine::begin_reductions() {
-  const std::size_t pair_chunks = chunk_count(pairs_.size()), grain_chunks = chunk_count(state_.grains.size());
+  const std::size_t pair_chunks = chunk_count(pairs_.size()),
+                    grain_chunks = chunk_count(state_.grains.size(), kGrainChunk);
   chunk_virial_.resize(pair_chunks);
   chunk_max_.resize(pair_chunks);
   chunk_created_.resize(pair_chunks);
@@ -223,21 +270,24 @@ void Engine::finish_reductions(double dt) {
 
 void Engine::compute_forces_and_kick(double dt, double hdt) {
   begin_reductions();
-#pragma omp parallel
+  const int threads = prepare_split();
+#pragma omp parallel num_threads(threads)
   {
-    pair_force_chunks(dt);
-    gather_chunks(hdt);
+    const int t = omp_get_thread_num(), team = omp_get_num_threads();
+    pair_force_chunks(dt, pair_split_.range(t, team));
+#pragma omp barrier
+    gather_chunks(hdt, grain_split_.range(t, team));
   }
   finish_reductions(dt);
 }
 
-void Engine::pair_force_chunks(double dt) {
+void Engine::pair_force_chunks(double dt, WorkSplit::Range blocks) {
   using namespace simd;
   constexpr std::size_t W = kLanes;
   static_assert(kChunk % W == 0 && PairList::kPad % W == 0);
   const Cell& cell = state_.cell;
   PairList& P = pairs_;
-  const std::size_t m = P.size(), chunks = chunk_count(m);
+  const std::size_t m = P.size();
   const Vec3 inv_L = cell.L.cwiseInverse();
   const bool friction = frictional_;
   const HertzMindlin law = law_;
@@ -249,14 +299,11 @@ void Engine::pair_force_chunks(double dt) {
   const int* pj = P.j.data();
   const double *p_ri = P.ri.data(), *p_rj = P.rj.data(), *p_reff = P.r_eff.data(), *p_mred = P.m_red.data();
   double *p_ft[3] = {P.ft[0].data(), P.ft[1].data(), P.ft[2].data()},
-         *p_n[3] = {P.n[0].data(), P.n[1].data(), P.n[2].data()},
-         *p_f[3] = {P.f[0].data(), P.f[1].data(), P.f[2].data()},
-         *p_t[3] = {P.t[0].data(), P.t[1].data(), P.t[2].data()};
-  double *p_kt = P.kt.data(), *p_touching = P.touching.data(), *p_sliding = P.sliding.data(), *p_h = P.h.data(),
-         *p_fn_el = P.fn_el.data(), *p_fn_visc = P.fn_viscous.data();
+         *p_n[3] = {P.n[0].data(), P.n[1].data(), P.n[2].data()};
+  double *p_kt = P.kt.data(), *p_touching = P.touching.data(), *p_sliding = P.sliding.data();
+  PairList::Result* p_out = P.results.data();
 
-#pragma omp for schedule(static)
-  for (long c = 0; c < static_cast<long>(chunks); ++c) {
+  for (std::size_t c = blocks.begin; c < blocks.end; ++c) {
     Pd vir[3][3] = {};
     Pd kn_max = Pd{};
     long created = 0;
@@ -315,16 +362,13 @@ void Engine::pair_force_chunks(double dt) {
       for (int a = 0; a < 3; ++a) {
         store(p_ft[a] + p, select(keep, load(p_ft[a] + p), ftx[a]));
         store(p_n[a] + p, select(keep, load(p_n[a] + p), nx[a]));
-        store(p_f[a] + p, fx[a]);
-        store(p_t[a] + p, tx[a]);
         for (int b = 0; b < 3; ++b) vir[a][b] += fx[a] * r[b];
       }
       store(p_kt + p, select(keep, load(p_kt + p), hist.kt));
       store(p_sliding + p, select(keep, load(p_sliding + p), flag_of(hist.sliding)));
       store(p_touching + p, flag_of(hist.touching));
-      store(p_h + p, out.h);
-      store(p_fn_el + p, out.fn_el);
-      store(p_fn_visc + p, out.fn_viscous);
+      for (std::size_t k = 0; k < W; ++k)  // lanes to records (a transpose)
+        p_out[p + k] = {{fx[0][k], fx[1][k], fx[2][k]}, {tx[0][k], tx[1][k], tx[2][k]}, out.h[k], out.fn_el[k]};
       kn_max = simd::max(kn_max, out.kn);
       created += count(~was & hist.touching);
     }
@@ -344,22 +388,22 @@ void Engine::pair_force_chunks(double dt) {
   }
 }
 
-void Engine::gather_chunks(double hdt) {
+void Engine::gather_chunks(double hdt, WorkSplit::Range blocks) {
   auto& g = state_.grains;
   const PairList& P = pairs_;
-  const std::size_t n = g.size(), chunks = chunk_count(n);
-#pragma omp for schedule(static) nowait
-  for (long c = 0; c < static_cast<long>(chunks); ++c) {
+  const std::size_t n = g.size();
+  for (std::size_t c = blocks.begin; c < blocks.end; ++c) {
     Mat3 kinetic = Mat3::Zero();
-    for (std::size_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
+    for (std::size_t k = c * kGrainChunk; k < std::min(n, (c + 1) * kGrainChunk); ++k) {
       Vec3 F = Vec3::Zero(), T = Vec3::Zero();
       const double rk = g.r[k];
       for (int e = P.first[k]; e < P.first[k + 1]; ++e) {
         const int p = P.entry[e] >> 1;
-        const Vec3 f(P.f[0][p], P.f[1][p], P.f[2][p]), t(P.t[0][p], P.t[1][p], P.t[2][p]);
+        const PairList::Result& o = P.results[p];
+        const Vec3 f = o.force();
         if (P.entry[e] & 1) F += f;
         else F -= f;
-        T -= (rk - 0.5 * P.h[p]) * t;  // torque -(R - h/2) n x ft
+        T -= (rk - 0.5 * o.h) * o.torque_axis();  // torque -(R - h/2) n x ft
       }
       force_[k] = F;
       torque_[k] = T;
@@ -405,9 +449,9 @@ EquilibriumReport Engine::equilibrium() const {
   // velocities, are left out, so that a packing passes only when its contact forces balance.
   std::vector<Vec3> elastic = force_;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const double visc = pairs_.fn_viscous[p];
-    if (visc == 0.0) continue;
-    const Vec3 f = visc * Vec3(pairs_.n[0][p], pairs_.n[1][p], pairs_.n[2][p]);
+    if (!pairs_.is_touching(p)) continue;
+    const Vec3 n = pairs_.normal(p);
+    const Vec3 f = pairs_.results[p].fn_viscous(n) * n;
     elastic[pairs_.i[p]] += f;
     elastic[pairs_.j[p]] -= f;
   }
@@ -435,8 +479,8 @@ void Engine::write_back() {
     Contact c;
     c.i = pairs_.i[p];
     c.j = pairs_.j[p];
-    c.h = pairs_.h[p];
-    c.fn = pairs_.fn_el[p];
+    c.h = pairs_.results[p].h;
+    c.fn = pairs_.results[p].fn_el;
     c.ft = h.ft;
     c.sliding = h.sliding;
     out.push_back(c);

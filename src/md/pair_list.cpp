@@ -12,8 +12,9 @@ void PairList::resize(std::size_t m) {
   j.resize(m);
   const std::size_t mp = padded_size();
   for (auto* v : {&ft[0], &ft[1], &ft[2], &n[0], &n[1], &n[2], &kt, &touching, &sliding, &ri, &rj, &r_eff,
-                  &m_red, &f[0], &f[1], &f[2], &t[0], &t[1], &t[2], &h, &fn_el, &fn_viscous})
+                  &m_red})
     v->assign(mp, 0.0);
+  results.assign(mp, Result{});
 }
 
 ContactHistory PairList::history(std::size_t p) const {
@@ -61,15 +62,11 @@ void PairList::inherit_history(const PairList& old) {
       for (int a = 0; a < 3; ++a) {
         ft[a][p] = old.ft[a][q];
         n[a][p] = old.n[a][q];
-        f[a][p] = old.f[a][q];
-        t[a][p] = old.t[a][q];
       }
+      results[p] = old.results[q];
       kt[p] = old.kt[q];
       touching[p] = old.touching[q];
       sliding[p] = old.sliding[q];
-      h[p] = old.h[q];
-      fn_el[p] = old.fn_el[q];
-      fn_viscous[p] = old.fn_viscous[q];
     }
   }
 }

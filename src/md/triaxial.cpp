@@ -36,10 +36,9 @@ Mat3 viscous_stress(const Engine& engine, const State& s) {
   Mat3 sum = Mat3::Zero();
   for (std::size_t k = 0; k < p.size(); ++k) {
     if (!p.is_touching(k)) continue;
-    const Vec3 n(p.n[0][k], p.n[1][k], p.n[2][k]), ft(p.ft[0][k], p.ft[1][k], p.ft[2][k]),
-        f(p.f[0][k], p.f[1][k], p.f[2][k]);
+    const Vec3 n = p.normal(k), ft(p.ft[0][k], p.ft[1][k], p.ft[2][k]);
     const Vec3 r = s.cell.min_image(s.grains.x[p.j[k]] - s.grains.x[p.i[k]]);
-    sum += (f - p.fn_el[k] * n - ft) * r.transpose();
+    sum += (p.results[k].force() - p.results[k].fn_el * n - ft) * r.transpose();
   }
   return sum / s.cell.volume();
 }

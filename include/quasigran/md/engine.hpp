@@ -10,6 +10,7 @@
 #include "quasigran/core/contact_law.hpp"
 #include "quasigran/core/state.hpp"
 #include "quasigran/md/pair_list.hpp"
+#include "quasigran/md/work_split.hpp"
 
 #include <cmath>
 #include <vector>
@@ -100,16 +101,24 @@ class Engine {
   // Copies the contacts and their history into state.contacts (call before saving).
   void write_back();
 
+  // The threads' shares of the pair and grain loops start from these (one per OpenMP thread,
+  // normalized), then follow the measured speeds (WorkSplit). Results do not depend on them.
+  void set_thread_shares(const std::vector<double>& shares);
+  const WorkSplit& pair_split() const { return pair_split_; }
+  const WorkSplit& grain_split() const { return grain_split_; }
+
  private:
   // Pair forces after the grains moved by v dt (dt = 0: forces of the current history), then
   // the gather and closing half kick (hdt; 0 for none), in a parallel region of its own.
   void compute_forces_and_kick(double dt, double hdt);
-  // Worksharing loops, called by every thread of a parallel region (step() runs one region).
+  // Called by each thread of a parallel region on its own blocks (step() runs one region).
   // Pair forces over fixed blocks of pairs, with per-block sums of the virial:
-  void pair_force_chunks(double dt);
-  // Each grain's pair forces summed, the closing half kick, per-block kinetic stress (no barrier
-  // at its end: callers end their region there):
-  void gather_chunks(double hdt);
+  void pair_force_chunks(double dt, WorkSplit::Range blocks);
+  // Each grain's pair forces summed, the closing half kick, per-block kinetic stress:
+  void gather_chunks(double hdt, WorkSplit::Range blocks);
+  // Sizes the work splits for the current thread count and list (serial); returns the threads.
+  int prepare_split();
+  void end_split_step();
   // Size the per-block sums (one thread, before the loops) and add them in block order (after).
   void begin_reductions();
   void finish_reductions(double dt);
@@ -140,6 +149,11 @@ class Engine {
   std::vector<Mat3> chunk_virial_, chunk_kinetic_;
   std::vector<double> chunk_max_;
   std::vector<long> chunk_created_;
+  WorkSplit pair_split_, grain_split_;
+  struct alignas(64) PaddedMax {
+    double value = 0;
+  };
+  std::vector<PaddedMax> thread_max_;  // each thread's largest displacement of the step
   long contacts_created_ = 0;
   long steps_ = 0, rebuilds_ = 0;
 };

@@ -25,10 +25,20 @@ struct PairList {
   // Constants of the pair, set by the engine after each build: radii, ri rj / (ri + rj) and the
   // reduced mass.
   std::vector<double> ri, rj, r_eff, m_red;
-  // Of the last force computation (ContactResponse): force on j, t = n x ft (the torques are
-  // -(R - h/2) t on each grain), deflection, elastic and viscous normal force.
-  std::array<std::vector<double>, 3> f, t;
-  std::vector<double> h, fn_el, fn_viscous;
+  // Of the last force computation (ContactResponse), one 64-byte record per pair: the gather
+  // reads a pair's results from one cache line (in separate arrays they were seven lines, and
+  // in a 2-thread run the other core's lines: see docs/benchmarks.md).
+  struct alignas(64) Result {
+    double f[3];  // force on j
+    double t[3];  // n x ft: the torques are -(R - h/2) t on each grain
+    double h;     // deflection
+    double fn_el; // elastic normal force (f = (fn_el + viscous) n + ft)
+    Vec3 force() const { return {f[0], f[1], f[2]}; }
+    Vec3 torque_axis() const { return {t[0], t[1], t[2]}; }
+    // The viscous normal force, from the rest of the record and the pair's normal.
+    double fn_viscous(const Vec3& normal) const { return force().dot(normal) - fn_el; }
+  };
+  std::vector<Result> results;
 
   // Gather index: for grain g, entries [first[g], first[g+1]) of `entry` name its pairs;
   // entry = 2*pair + side, side 0 when g is the pair's i.
@@ -43,6 +53,7 @@ struct PairList {
   void inherit_history(const PairList& old);
 
   ContactHistory history(std::size_t p) const;
+  Vec3 normal(std::size_t p) const { return {n[0][p], n[1][p], n[2][p]}; }
   void set_history(std::size_t p, const ContactHistory& h);
   bool is_touching(std::size_t p) const { return touching[p] != 0.0; }
 };
