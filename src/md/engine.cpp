@@ -321,6 +321,17 @@ void Engine::pair_force_chunks(double dt, WorkSplit::Range blocks) {
         pa = ia;
         pb = ib;
       }
+      // The j grains two batches ahead: indexed loads, which no hardware prefetcher sees. In a
+      // 2-thread run those near the split are the other core's lines, slow to come (+15% at 2
+      // threads on the benchmark VM, nothing on 1: docs/benchmarks.md).
+      if (p + 3 * W <= m) {
+        const int* ahead = pj + p + 2 * W;
+        for (std::size_t k = 0; k < W; ++k) {
+          __builtin_prefetch(x + ahead[k]);
+          __builtin_prefetch(v + ahead[k]);
+          __builtin_prefetch(w + ahead[k]);
+        }
+      }
       BatchInput in;
       in.ri = load(p_ri + p);
       in.rj = load(p_rj + p);
