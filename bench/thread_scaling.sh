@@ -11,11 +11,12 @@
 # The speed-up is taken against the FASTER of the two 1-thread runs of the round (the
 # conservative ratio), and "ceiling" = (r0 + r1) / max(r0, r1) is what perfect balancing with no
 # overhead could reach on the two vCPUs as they were in that round.
-# Usage: bench/thread_scaling.sh [ROUNDS]   (after cmake --build build; 4000-grain packing)
+# Usage: bench/thread_scaling.sh [ROUNDS [BINDIR]]   (BINDIR default build/bin, after cmake --build
+# build; another build's bin/ to compare engines on the same machine state)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROUNDS=${1:-10}
-B=build/bin
+B=${2:-build/bin}
 md() { "$@" --grains 4000 --steps 3000 --cache build/bench-packing-4000.state 2>/dev/null |
          sed -n 's/.*"particle_steps_per_s": \([0-9.e+]*\).*/\1/p'; }
 for r in $(seq 1 "$ROUNDS"); do

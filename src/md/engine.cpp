@@ -81,6 +81,7 @@ Engine::Engine(State& state, Settings settings) : state_(state), settings_(setti
     pairs_ = build_pairs(g.x, state_.cell, cutoff_);
     pairs_.inherit_history(given);
   }
+  pairs_.group_touching_first(kChunk);
   pairs_.build_gather_index(n);
   set_pair_constants(pairs_);
   cell_at_build_ = state_.cell.L;
@@ -148,6 +149,7 @@ bool Engine::needs_rebuild(double max_displacement) const {
 void Engine::rebuild() {
   PairList fresh = build_pairs(state_.grains.x, state_.cell, cutoff_);
   fresh.inherit_history(pairs_);
+  fresh.group_touching_first(kChunk);
   fresh.build_gather_index(state_.grains.size());
   set_pair_constants(fresh);
   pairs_ = std::move(fresh);
@@ -496,6 +498,8 @@ void Engine::write_back() {
     c.sliding = h.sliding;
     out.push_back(c);
   }
+  // In (i, j) order, as a State lists them (the engine's list is grouped by touching).
+  std::sort(out.begin(), out.end(), [](const Contact& a, const Contact& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
 }
 
 }  // namespace qg::md

@@ -55,20 +55,50 @@ void PairList::build_gather_index(std::size_t n_grains) {
 }
 
 void PairList::inherit_history(const PairList& old) {
-  std::size_t q = 0;
+  // Visit old's pairs in (i, j) order: a merge with this sorted list.
+  std::vector<std::size_t> order(old.size());
+  for (std::size_t q = 0; q < order.size(); ++q) order[q] = q;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return old.i[a] != old.i[b] ? old.i[a] < old.i[b] : old.j[a] < old.j[b];
+  });
+  std::size_t k = 0;
   for (std::size_t p = 0; p < size(); ++p) {
-    while (q < old.size() && (old.i[q] < i[p] || (old.i[q] == i[p] && old.j[q] < j[p]))) ++q;
-    if (q < old.size() && old.i[q] == i[p] && old.j[q] == j[p]) {
-      for (int a = 0; a < 3; ++a) {
-        ft[a][p] = old.ft[a][q];
-        n[a][p] = old.n[a][q];
-      }
-      results[p] = old.results[q];
-      kt[p] = old.kt[q];
-      touching[p] = old.touching[q];
-      sliding[p] = old.sliding[q];
+    const auto before = [&](std::size_t q) { return old.i[q] < i[p] || (old.i[q] == i[p] && old.j[q] < j[p]); };
+    while (k < order.size() && before(order[k])) ++k;
+    if (k == order.size()) break;
+    const std::size_t q = order[k];
+    if (old.i[q] != i[p] || old.j[q] != j[p]) continue;
+    for (int a = 0; a < 3; ++a) {
+      ft[a][p] = old.ft[a][q];
+      n[a][p] = old.n[a][q];
     }
+    kt[p] = old.kt[q];
+    touching[p] = old.touching[q];
+    sliding[p] = old.sliding[q];
+    results[p] = old.results[q];
   }
+}
+
+void PairList::group_touching_first(std::size_t block) {
+  const std::size_t m = size();
+  std::vector<std::size_t> order(m);
+  for (std::size_t b = 0; b < m; b += block) {
+    const std::size_t end = std::min(m, b + block);
+    std::size_t next = b;
+    for (std::size_t p = b; p < end; ++p)
+      if (is_touching(p)) order[next++] = p;
+    for (std::size_t p = b; p < end; ++p)
+      if (!is_touching(p)) order[next++] = p;
+  }
+  const auto permute = [&](auto& v) {
+    auto copy = v;
+    for (std::size_t p = 0; p < m; ++p) v[p] = copy[order[p]];
+  };
+  permute(i);
+  permute(j);
+  for (auto* v : {&ft[0], &ft[1], &ft[2], &n[0], &n[1], &n[2], &kt, &touching, &sliding, &ri, &rj, &r_eff, &m_red})
+    permute(*v);
+  permute(results);
 }
 
 namespace {

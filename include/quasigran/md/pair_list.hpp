@@ -10,7 +10,9 @@
 
 namespace qg::md {
 
-// Pairs (i < j) sorted by (i, j). History lives with the pair, as in LAMMPS's neigh/history.
+// Pairs (i < j), sorted by (i, j) when built; the engine then moves the touching pairs to the
+// front of each block (group_touching_first). History lives with the pair, as in LAMMPS's
+// neigh/history.
 // Everything per pair is a structure of arrays, so that the force kernel loads a batch of
 // consecutive pairs (one per SIMD lane) with plain vector loads. The arrays other than i and j
 // are padded to a multiple of kPad entries (the padding: zero radii, never touching).
@@ -49,8 +51,15 @@ struct PairList {
   // Sets the number of pairs (i and j to be filled by the caller); history and results zero.
   void resize(std::size_t m);
   void build_gather_index(std::size_t n_grains);
-  // Copy history and results from `old` for pairs present in both lists (both sorted by (i, j)).
+  // Copy history and results from `old` for pairs present in both lists (this one sorted by
+  // (i, j), `old` in any order).
   void inherit_history(const PairList& old);
+  // Within each block of `block` pairs, the touching pairs first (stable), the pairs apart
+  // after them: the force loop skips a SIMD batch of pairs that are all apart with a few loads,
+  // but a batch with one touching lane costs a full law evaluation. In a dense packing's Verlet
+  // list ~40% of the pairs are apart, spread over nearly every batch when sorted by (i, j).
+  // Blocks keep their pairs, so a thread's range of blocks keeps its grains.
+  void group_touching_first(std::size_t block);
 
   ContactHistory history(std::size_t p) const;
   Vec3 normal(std::size_t p) const { return {n[0][p], n[1][p], n[2][p]}; }
