@@ -8,7 +8,9 @@
 // The JSON line also carries a checksum of the final positions, velocities and spins of each run
 // (FNV-1a over their bytes), so that a change to the engine can be checked to give bitwise the
 // same trajectory, and the 1- and 2-thread runs to agree bitwise. --only-threads T times only a
-// T-thread run (for quick A/B comparisons; the JSON line then has no speed-up).
+// T-thread run (for quick A/B comparisons; the JSON line then has no speed-up), with the work
+// split the threads ended with (pair_shares) and each thread's seconds in the step's phases
+// (drift, pair forces, gather, barriers: where a 2-thread step loses time).
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/lammps.hpp"
 #include "quasigran/io/state_io.hpp"
@@ -69,7 +71,9 @@ void agitate(State& s) {
 
 double g_final_pressure = 0;
 std::string g_shares;  // the pair loop's work split at the end of the run (Engine::pair_split)
-double g_cpu_seconds = 0;  // process CPU time of the timed steps (all threads)
+std::string g_phases;  // per thread: seconds in drift, pairs, gather, barriers (Engine::thread_times)
+double g_cpu_seconds = 0;
+double g_wall_seconds = 0;  // process CPU time of the timed steps (all threads)
 
 double cpu_now() {
   timespec t{};
@@ -101,13 +105,22 @@ double throughput(const State& start, int threads, long steps, double dt) {
   set.dt = dt;
   md::Engine e(s, set);
   e.run(100);  // warm-up
+  e.reset_thread_times();
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = cpu_now();
   e.run(steps);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   g_cpu_seconds = cpu_now() - c0;
+  g_wall_seconds = sec;
   g_final_pressure = e.stress().trace() / 3;
   g_checksum = checksum(s.grains);
+  g_phases.clear();
+  for (const auto& t : e.thread_times()) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f, %.4f, %.4f]", g_phases.empty() ? "" : ", ", t.drift, t.pairs,
+                  t.gather, t.waiting);
+    g_phases += buf;
+  }
   g_shares.clear();
   for (double share : e.pair_split().shares())
     g_shares += (g_shares.empty() ? "" : ", ") + std::to_string(share).substr(0, 5);
@@ -158,10 +171,10 @@ int main(int argc, char** argv) {
       // per CPU second: on a busy machine a 1-thread run's CPU time is steadier than its wall time
       std::printf("{\"grains\": %zu, \"steps\": %ld, \"threads\": %d, \"particle_steps_per_s\": %.4g, "
                   "\"particle_steps_per_cpu_s\": %.4g, \"pressure_after_run\": %.17g, \"checksum\": \"%016llx\", "
-                  "\"pair_shares\": [%s]}\n",
+                  "\"pair_shares\": [%s], \"wall_s\": %.4f, \"thread_seconds_drift_pairs_gather_barriers\": [%s]}\n",
                   s.grains.size(), steps, only_threads, rate,
                   static_cast<double>(steps) * static_cast<double>(s.grains.size()) / g_cpu_seconds, g_final_pressure,
-                  static_cast<unsigned long long>(g_checksum), g_shares.c_str());
+                  static_cast<unsigned long long>(g_checksum), g_shares.c_str(), g_wall_seconds, g_phases.c_str());
       return 0;
     }
     const double one = throughput(s, 1, steps, dt);

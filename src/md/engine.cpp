@@ -186,7 +186,7 @@ void Engine::step() {
       g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
     }
     thread_max_[t].value = max_d2;
-    const double drift_seconds = now() - t0;
+    const double t_drift = now();
 #pragma omp barrier
     // Every thread takes the same decision from the same maximum: no barrier unless the list
     // is rebuilt (rarely), by one thread.
@@ -206,11 +206,18 @@ void Engine::step() {
     if (t == 0) max_displacement_ = rebuilt ? 0.0 : std::sqrt(max_all);
     const double t1 = now();
     pair_force_chunks(dt, pair_split_.range(t, team));
-    pair_split_.record(t, now() - t1);
+    const double t_pair = now();
 #pragma omp barrier
     const double t2 = now();
     gather_chunks(hdt, mine);
-    grain_split_.record(t, drift_seconds + now() - t2);
+    const double t3 = now();
+    pair_split_.record(t, t_pair - t1);
+    grain_split_.record(t, (t_drift - t0) + (t3 - t2));
+    ThreadTimes& clock = thread_times_[t];
+    clock.drift += t_drift - t0;
+    clock.pairs += t_pair - t1;
+    clock.gather += t3 - t2;
+    clock.waiting += (t1 - t_drift) + (t2 - t_pair);
   }
   end_split_step();
   finish_reductions(dt);
@@ -220,7 +227,10 @@ void Engine::step() {
 
 int Engine::prepare_split() {
   const int threads = std::max(omp_get_max_threads(), 1);
-  if (static_cast<int>(thread_max_.size()) < threads) thread_max_.resize(static_cast<std::size_t>(threads));
+  if (static_cast<int>(thread_max_.size()) < threads) {
+    thread_max_.resize(static_cast<std::size_t>(threads));
+    thread_times_.resize(static_cast<std::size_t>(threads));
+  }
   pair_split_.resize(threads, chunk_count(pairs_.size()));
   grain_split_.resize(threads, chunk_count(state_.grains.size(), kGrainChunk));
   return threads;

@@ -12,6 +12,7 @@
 #include "quasigran/md/pair_list.hpp"
 #include "quasigran/md/work_split.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -107,6 +108,15 @@ class Engine {
   const WorkSplit& pair_split() const { return pair_split_; }
   const WorkSplit& grain_split() const { return grain_split_; }
 
+  // Seconds each thread of step() spent in each phase since the engine started (or the last
+  // reset): opening kick and drift, pair forces, gather and closing kick, and at the two
+  // barriers (with the list rebuilds). Where a 2-thread step loses time (bench/md_throughput).
+  struct alignas(64) ThreadTimes {
+    double drift = 0, pairs = 0, gather = 0, waiting = 0;
+  };
+  const std::vector<ThreadTimes>& thread_times() const { return thread_times_; }
+  void reset_thread_times() { std::fill(thread_times_.begin(), thread_times_.end(), ThreadTimes{}); }
+
  private:
   // Pair forces after the grains moved by v dt (dt = 0: forces of the current history), then
   // the gather and closing half kick (hdt; 0 for none), in a parallel region of its own.
@@ -154,6 +164,7 @@ class Engine {
     double value = 0;
   };
   std::vector<PaddedMax> thread_max_;  // each thread's largest displacement of the step
+  std::vector<ThreadTimes> thread_times_;
   long contacts_created_ = 0;
   long steps_ = 0, rebuilds_ = 0;
 };
