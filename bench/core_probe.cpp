@@ -6,10 +6,14 @@
 // t(2 threads, the slower). 2.0 on two independent cores; less when the lone thread runs at a
 // higher (boost) clock, or when the two vCPUs share caches or bandwidth. It bounds the MD
 // engine's 1 -> 2 thread speed-up measured at the same moment (bench/thread_scaling.sh).
+// - "roundtrip_ns": two threads bounce one cache line (an atomic counter) back and forth; the time
+//   of one round trip is what a line written by one core and read by the other costs at the
+//   least. The MD step passes the grains and pairs at the threads' boundary that way, every step.
 // Usage: core_probe   (prints one JSON line)
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <initializer_list>
@@ -51,12 +55,39 @@ double stream_seconds(int threads) {
   return sink == sink ? slowest : -1;
 }
 
+double roundtrip_ns() {
+  alignas(64) static std::atomic<long> flag{0};
+  flag = 0;
+  const long rounds = 200000;
+  double seconds = 0;
+#pragma omp parallel num_threads(2)
+  {
+    const bool first = omp_get_thread_num() == 0;
+#pragma omp barrier
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long k = 0; k < rounds; ++k) {
+      if (first) {
+        flag.store(2 * k + 1, std::memory_order_release);
+        while (flag.load(std::memory_order_acquire) != 2 * k + 2) {
+        }
+      } else {
+        while (flag.load(std::memory_order_acquire) != 2 * k + 1) {
+        }
+        flag.store(2 * k + 2, std::memory_order_release);
+      }
+    }
+    if (first) seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return seconds / static_cast<double>(rounds) * 1e9;
+}
+
 }  // namespace
 
 int main() {
   const double f1 = fma_seconds(1), f2 = fma_seconds(2);
   const double s1 = stream_seconds(1), s2 = stream_seconds(2);
   std::printf("{\"fma_1\": %.4f, \"fma_2\": %.4f, \"speedup\": %.3f, \"stream_1\": %.4f, \"stream_2\": %.4f, "
-              "\"stream_speedup\": %.3f}\n", f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2);
+              "\"stream_speedup\": %.3f, \"roundtrip_ns\": %.1f}\n", f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2,
+              roundtrip_ns());
   return 0;
 }
