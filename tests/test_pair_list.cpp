@@ -49,6 +49,13 @@ TEST(PairList, GroupingPutsTouchingPairsFirstInEachBlockAndKeepsTheirHistory) {
       EXPECT_TRUE(seen.emplace(std::make_pair(P.i[p], P.j[p]), true).second);
     }
   }
+  // by_ij lists the pairs in (i, j) order: pair k of the sorted sample is (k, k + 1 + k % 3).
+  ASSERT_EQ(P.by_ij.size(), P.size());
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    EXPECT_EQ(P.i[P.by_ij[k]], static_cast<int>(k));
+    EXPECT_EQ(P.j[P.by_ij[k]], static_cast<int>(k + 1 + k % 3));
+  }
+  EXPECT_THROW(P.group_touching_first(block), qg::Error);  // its by_ij would no longer hold
   // Stable: touching pairs keep their relative order.
   for (std::size_t p = 1; p < block; ++p) {
     if (P.is_touching(p) && P.is_touching(p - 1)) {

@@ -10,6 +10,7 @@ namespace qg::md {
 void PairList::resize(std::size_t m) {
   i.resize(m);
   j.resize(m);
+  by_ij.clear();
   const std::size_t mp = padded_size();
   for (auto* v : {&ft[0], &ft[1], &ft[2], &n[0], &n[1], &n[2], &kt, &touching, &sliding, &ri, &rj, &r_eff,
                   &m_red})
@@ -56,17 +57,14 @@ void PairList::build_gather_index(std::size_t n_grains) {
 
 void PairList::inherit_history(const PairList& old) {
   // Visit old's pairs in (i, j) order: a merge with this sorted list.
-  std::vector<std::size_t> order(old.size());
-  for (std::size_t q = 0; q < order.size(); ++q) order[q] = q;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return old.i[a] != old.i[b] ? old.i[a] < old.i[b] : old.j[a] < old.j[b];
-  });
+  const std::size_t n_old = old.size();
+  const auto old_at = [&](std::size_t k) -> std::size_t { return old.by_ij.empty() ? k : static_cast<std::size_t>(old.by_ij[k]); };
   std::size_t k = 0;
   for (std::size_t p = 0; p < size(); ++p) {
     const auto before = [&](std::size_t q) { return old.i[q] < i[p] || (old.i[q] == i[p] && old.j[q] < j[p]); };
-    while (k < order.size() && before(order[k])) ++k;
-    if (k == order.size()) break;
-    const std::size_t q = order[k];
+    while (k < n_old && before(old_at(k))) ++k;
+    if (k == n_old) break;
+    const std::size_t q = old_at(k);
     if (old.i[q] != i[p] || old.j[q] != j[p]) continue;
     for (int a = 0; a < 3; ++a) {
       ft[a][p] = old.ft[a][q];
@@ -80,6 +78,7 @@ void PairList::inherit_history(const PairList& old) {
 }
 
 void PairList::group_touching_first(std::size_t block) {
+  if (!by_ij.empty()) throw Error("PairList::group_touching_first: the list is grouped already");
   const std::size_t m = size();
   std::vector<std::size_t> order(m);
   for (std::size_t b = 0; b < m; b += block) {
@@ -99,6 +98,9 @@ void PairList::group_touching_first(std::size_t block) {
   for (auto* v : {&ft[0], &ft[1], &ft[2], &n[0], &n[1], &n[2], &kt, &touching, &sliding, &ri, &rj, &r_eff, &m_red})
     permute(*v);
   permute(results);
+  // order[p] is pair p's position before, i.e. its rank in (i, j) order.
+  by_ij.resize(m);
+  for (std::size_t p = 0; p < m; ++p) by_ij[order[p]] = static_cast<int>(p);
 }
 
 namespace {

@@ -42,6 +42,10 @@ struct PairList {
   };
   std::vector<Result> results;
 
+  // The pairs in (i, j) order, as indices into this list; empty while the list is itself in
+  // that order (as built). Lets a rebuilt list inherit from a grouped one in one pass.
+  std::vector<int> by_ij;
+
   // Gather index: for grain g, entries [first[g], first[g+1]) of `entry` name its pairs;
   // entry = 2*pair + side, side 0 when g is the pair's i.
   std::vector<int> first, entry;
@@ -51,14 +55,15 @@ struct PairList {
   // Sets the number of pairs (i and j to be filled by the caller); history and results zero.
   void resize(std::size_t m);
   void build_gather_index(std::size_t n_grains);
-  // Copy history and results from `old` for pairs present in both lists (this one sorted by
-  // (i, j), `old` in any order).
+  // Copy history and results from `old` for pairs present in both lists (this one in (i, j)
+  // order, `old` in the order its by_ij gives).
   void inherit_history(const PairList& old);
   // Within each block of `block` pairs, the touching pairs first (stable), the pairs apart
   // after them: the force loop skips a SIMD batch of pairs that are all apart with a few loads,
   // but a batch with one touching lane costs a full law evaluation. In a dense packing's Verlet
   // list ~40% of the pairs are apart, spread over nearly every batch when sorted by (i, j).
-  // Blocks keep their pairs, so a thread's range of blocks keeps its grains.
+  // Blocks keep their pairs, so a thread's range of blocks keeps its grains. The list must be in
+  // (i, j) order (as built); by_ij then records that order.
   void group_touching_first(std::size_t block);
 
   ContactHistory history(std::size_t p) const;
