@@ -103,6 +103,42 @@ TEST(StaticsPath, StressControlEndsAtTheLimitLoadThroughStrainIncrements) {
   EXPECT_DOUBLE_EQ(j["strain_takeover_at"].get<double>(), r.takeover_q);
 }
 
+// A turning point above the load where stress increments fail: strain increments carry the path
+// to it, the unloading is stress-controlled again down to q = 0, the reloading fails where it
+// did and is carried by strain increments again, to the lattice's limit load.
+TEST(StaticsPath, StrainIncrementsCarryThePathToATurningPointAndBack) {
+  const State s = fcc(2, kA, 1e-4 * kA, kMu);
+  PathSettings set;
+  set.q_max = 3;
+  set.dq = 0.25;
+  // No halving: the stress increment from 2.5 towards 2.75 (past the lattice's capacity, 2.714)
+  // fails at once, and strain increments take over at 2.5, below the turning point.
+  set.max_halvings = 0;
+  const double turn = 2.6;
+  set.unload_at = {turn};
+  const PathResult r = run_path(s, set);
+  EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.reason;
+  EXPECT_NEAR(r.takeover_q, 2.5, 1e-9);
+  EXPECT_NEAR(r.q_peak, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
+  // The path: up to (or just past) the turn, down to 0, up again to the peak.
+  std::size_t top = 0, bottom = 0;
+  for (std::size_t k = 1; k < r.records.size() && !top; ++k)
+    if (r.records[k].q_over_P >= turn) top = k;
+  ASSERT_GT(top, 0u);
+  EXPECT_GT(r.records[top - 1].q_over_P, 2.5 - 1e-9);  // reached by strain increments from 2.5
+  EXPECT_LT(r.records[top].q_over_P, fcc_failure(kMu));
+  for (std::size_t k = top + 1; k < r.records.size() && !bottom; ++k) {
+    EXPECT_LT(r.records[k].q_over_P, r.records[k - 1].q_over_P) << k;
+    if (r.records[k].q_over_P <= 1e-9) bottom = k;
+  }
+  ASSERT_GT(bottom, top + 1);
+  // Unloading stress-controlled, on the grid of the load step: 2.5, 2.25, ..., 0.
+  EXPECT_NEAR(r.records[top + 1].q_over_P, 2.5, 1e-9);
+  EXPECT_EQ(bottom - top, 11u);
+  EXPECT_GT(r.records.back().q_over_P, turn);
+  for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-8);
+}
+
 // Strain control passes the peak: q stays on the plateau of the failed lattice while the lateral
 // family opens (an increment that opens contacts), every contact sliding or open, and the
 // sample dilates.

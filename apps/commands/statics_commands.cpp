@@ -105,7 +105,7 @@ Command add_static_command(CLI::App& app) {
   cmd->add_option("--control", a->control, "stress (sigma_1 raised) or strain (eps_1 raised, passes a peak)")
       ->check(CLI::IsMember({"stress", "strain"}));
   cmd->add_option("--deps", a->deps, "axial strain per increment (strain control)")->check(CLI::PositiveNumber);
-  cmd->add_option("--unload-at", a->unload_at, "q/P turning points: unload to q = 0 there, then reload")
+  cmd->add_option("--unload-at", a->unload_at, "q/P turning points: unload to q = 0 there, then reload (reached by strain increments where stress increments fail)")
       ->delimiter(',')->check(CLI::PositiveNumber);
   cmd->add_flag("--stress-only", a->stress_only,
                 "stress control: stop where a stress increment fails instead of continuing with axial-strain "

@@ -631,7 +631,8 @@ PathResult StaticPath::run(const State& initial) const {
       // Axial strain sized to the load step by the last secant slope (at least the last increment's
       // strain, so that a flat part of the curve is crossed), halved like a load step on failure.
       l.axis1_fixed = true;
-      const double gain = std::min(nominal, set.q_max - q) * P;
+      const double goal = next_turn < turns.size() ? std::min(turns[next_turn], set.q_max) : set.q_max;
+      const double gain = std::min(nominal, std::max(goal - q, 1e-3 * nominal)) * P;
       l.e1 = takeover_strain(out.records, gain) * step / nominal;
     } else {
       const double goal = next_turn < turns.size() ? (direction > 0 ? turns[next_turn] : 0.0) : set.q_max;
@@ -656,10 +657,9 @@ PathResult StaticPath::run(const State& initial) const {
         --inc;
         continue;
       }
-      if (!strain_control && !takeover && set.strain_takeover && direction > 0 && next_turn >= turns.size() &&
-          out.records.size() >= 2) {
-        takeover = true;  // strain increments from here: next iteration, full size
-        out.takeover_q = q;
+      if (!strain_control && !takeover && set.strain_takeover && direction > 0 && out.records.size() >= 2) {
+        takeover = true;  // strain increments from here (to the next turning point): full size
+        if (out.takeover_q < 0) out.takeover_q = q;
         step = nominal;
         halvings = 0;
         last_dq.resize(0);
@@ -734,6 +734,17 @@ PathResult StaticPath::run(const State& initial) const {
       out.end = PathEnd::ReachedQmax;
       out.reason = "reached q-max";
       break;
+    }
+    if (takeover && next_turn < turns.size() && q >= turns[next_turn]) {
+      // A turning point reached by strain increments (at or just past it): the unloading is
+      // stress-controlled again, from the q/P reached, on the grid of the load step.
+      takeover = false;
+      direction = -1;
+      step = nominal;
+      halvings = 0;
+      flat_steps = 0;
+      last_dq.resize(0);
+      continue;
     }
     if (by_strain) continue;
     if (next_turn < turns.size()) {
