@@ -183,6 +183,18 @@ TEST(StaticsPath, UnloadingRetracesWithoutFrictionOnly) {
     EXPECT_NEAR(r.records[10].q_over_P, 0, 1e-8);  // Newton tolerance 1e-9 on each stress
     for (const auto& x : r.records) EXPECT_EQ(x.n_sliding, 0);
     const double top = r.records[5].eps_a;
+    // The turning point and E_m of the network there: the first unloading increment (0.1 P, a
+    // fifth of the load) has that slope within 1% without friction (Hertz curvature); with it,
+    // 2.5% stiffer (measured: the law's FT, rescaled as KT falls, makes unloading stiffer than
+    // the tangent of the loaded state over a step that large).
+    ASSERT_EQ(r.turns.size(), 1u);
+    EXPECT_EQ(r.turns[0].record, 5u);
+    EXPECT_NEAR(r.turns[0].q_over_P, 0.5, 1e-8);
+    ASSERT_TRUE(std::isfinite(r.turns[0].E_m));
+    const IncrementRecord &at = r.records[5], &next = r.records[6];
+    const double unloading_slope = (at.sigma[0] - next.sigma[0]) / (at.eps_a - next.eps_a);
+    EXPECT_NEAR(unloading_slope / r.turns[0].E_m, mu == 0 ? 1.0 : 1.025, mu == 0 ? 0.01 : 0.005);
+    EXPECT_EQ(to_json(r, set)["turning_points"][0]["E_m"].get<double>(), r.turns[0].E_m);
     if (mu == 0) {
       EXPECT_NEAR(r.records[10].eps_a, 0, 1e-8 * top);
       EXPECT_NEAR(r.records[3].eps_a, r.records[7].eps_a, 1e-8 * top);  // q = 0.3 up and down
@@ -191,6 +203,42 @@ TEST(StaticsPath, UnloadingRetracesWithoutFrictionOnly) {
       EXPECT_LT(r.records[10].eps_a, 0.05 * top);
     }
   }
+}
+
+// A small grain in an octahedral hole of the FCC lattice, 1e-5 R short of touching: a rattler,
+// outside the network. Axial compression brings its two neighbours along axis 1 onto it: the
+// path reports them as new contacts (which the fixed network, like MD NCC, ignores) from the
+// increment where the gap closes, eps_a ~ gap / (distance to the neighbours).
+TEST(StaticsPath, OverlapsOutsideTheNetworkAreReportedAsNewContacts) {
+  State s = fcc(2, kA, 1e-4 * kA, kMu);
+  const Vec3 site = s.grains.x[0] + Vec3(0.5 * s.cell.L[0] / 2, 0, 0);  // half a cube edge along axis 1
+  double nearest = 1e300;
+  for (const Vec3& x : s.grains.x) nearest = std::min(nearest, s.cell.min_image(x - site).norm());
+  const double R = kA / 2, gap = 1e-5 * R;
+  s.grains.add(s.cell.wrap(site), nearest - R - gap);
+  PathSettings set;
+  set.dq = 0.1;
+  set.q_max = 0.5;
+  const PathResult r = run_path(s, set);
+  EXPECT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  EXPECT_EQ(r.records.front().n_new_contacts, 0);
+  const IncrementRecord& last = r.records.back();
+  ASSERT_GT(last.eps_a * nearest, 2 * gap);  // the gap has closed by the end
+  EXPECT_EQ(last.n_new_contacts, 2);
+  EXPECT_GT(last.max_new_overlap, 0.0);
+  EXPECT_LT(last.max_new_overlap, last.eps_a * nearest / (nearest - R - gap));
+  // The first reported increment is the first whose axial strain closes the gap (within the
+  // lateral and non-affine parts of the motion: the neighbours move with the lattice, affinely).
+  EXPECT_GT(r.new_contacts_q, 0.0);
+  for (const auto& x : r.records) {
+    if (x.eps_a * nearest < 0.5 * gap) {
+      EXPECT_EQ(x.n_new_contacts, 0) << x.q_over_P;
+    }
+    if (x.eps_a * nearest > 1.5 * gap) {
+      EXPECT_EQ(x.n_new_contacts, 2) << x.q_over_P;
+    }
+  }
+  EXPECT_EQ(to_json(r, set)["new_contacts_from"].get<double>(), r.new_contacts_q);
 }
 
 // On a real packing: the initial slope dq/deps_a equals E_m of `moduli` (same network, all

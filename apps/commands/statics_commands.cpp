@@ -154,6 +154,13 @@ Command add_static_command(CLI::App& app) {
             if (r.takeover_q >= 0)
               std::printf("stress increments failed at q/P = %.6g; axial-strain increments continued to q/P %.6g "
                           "(peak %.6g)\n", r.takeover_q, r.q_end, r.q_peak);
+            for (const auto& t : r.turns)
+              std::printf("load reversal at q/P %.6g (eps_a %.6g): E_m of the network there %.6g MPa\n", t.q_over_P,
+                          t.eps_a, 1e-6 * t.E_m);
+            if (r.new_contacts_q >= 0)
+              std::printf("pairs outside the fixed network overlap from q/P %.6g on (new contacts the network ignores, "
+                          "as MD NCC does): %d at the end, deepest h/R %.3g\n", r.new_contacts_q,
+                          r.records.back().n_new_contacts, r.records.back().max_new_overlap);
             std::printf("increments %zu, q/P %.6g, eps_a %.6g, eps_v %.6g, sliding %d, open %d, max residual %.3g, %.2f s\n",
                         r.records.size() - 1, r.q_end, r.records.back().eps_a, r.records.back().eps_v,
                         r.records.back().n_sliding, r.records.back().n_open, j.value("max_residual", 0.0), r.seconds);

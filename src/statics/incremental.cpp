@@ -4,9 +4,11 @@
 #include "quasigran/statics/incremental.hpp"
 
 #include "quasigran/analysis/packing.hpp"
+#include "quasigran/core/contacts_from_geometry.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/capacity.hpp"
 #include "quasigran/statics/condensation.hpp"
+#include "quasigran/statics/moduli.hpp"
 #include "quasigran/statics/stiffness.hpp"
 #include "quasigran/statics/tangent.hpp"
 
@@ -17,7 +19,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <ostream>
+#include <unordered_set>
 
 namespace qg::statics {
 
@@ -444,6 +448,39 @@ void accept(Base& b, const Trial& t) {
   // The network's own branch vectors follow the same map (no re-imaging: the network is fixed).
 }
 
+TurningPoint turning_point(const State& s, const std::vector<IncrementRecord>& records) {
+  TurningPoint tp;
+  tp.record = records.size() - 1;
+  tp.q_over_P = records.back().q_over_P;
+  tp.eps_a = records.back().eps_a;
+  State touching = s;
+  std::erase_if(touching.contacts, [](const Contact& c) { return !(c.h > 0); });
+  ModuliSettings ms;
+  ms.strains = StrainDofs::Diagonal;
+  ModuliSolver m(ms);
+  m.compute(touching);
+  tp.E_m = m.info() == Eigen::Success && m.result().exact.defined ? m.result().exact.E_m
+                                                                   : std::numeric_limits<double>::quiet_NaN();
+  return tp;
+}
+
+// Overlapping pairs that are not contacts of the network (IncrementRecord::n_new_contacts).
+void count_new_contacts(const Base& b, IncrementRecord& rec) {
+  const State& s = b.state;
+  const auto key = [n = static_cast<long long>(s.grains.size())](int i, int j) {
+    return static_cast<long long>(std::min(i, j)) * n + std::max(i, j);
+  };
+  std::unordered_set<long long> network;
+  network.reserve(2 * s.contacts.size());
+  for (const Contact& c : s.contacts) network.insert(key(c.i, c.j));
+  for_each_overlapping_pair(s.cell, s.grains.x, s.grains.r, [&](int i, int j, const Vec3& d) {
+    const double ri = s.grains.r[i], rj = s.grains.r[j], h = ri + rj - d.norm();
+    if (h <= 0 || network.count(key(i, j))) return;
+    ++rec.n_new_contacts;
+    rec.max_new_overlap = std::max(rec.max_new_overlap, h / std::min(ri, rj));
+  });
+}
+
 // The independent checks on the updated state (analysis/packing.hpp, not the solver's sums).
 IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const Loading& load, double P,
                        const Vec3& L0, double V0) {
@@ -488,6 +525,7 @@ IncrementRecord verify(const Base& before, const Base& b, const Trial& t, const 
     const Vec3 slip = tt.dut + (sc.ft - tt.carried) / kt;
     rec.min_slip_work = std::min(rec.min_slip_work, -sc.ft.dot(slip) / (mean_fn * a));
   }
+  count_new_contacts(b, rec);
   return rec;
 }
 
@@ -695,6 +733,7 @@ PathResult StaticPath::run(const State& initial) const {
     factors_before = ws.solver.factorizations();
     rec.halvings = halvings;
     out.records.push_back(rec);
+    if (rec.n_new_contacts > 0 && out.new_contacts_q < 0) out.new_contacts_q = rec.q_over_P;
     const bool ok = rec.residual < set.verify_tol && rec.coulomb_excess <= 1e-9 && rec.min_slip_work >= -1e-12;
     if (!ok) {
       out.end = PathEnd::VerificationFailed;
@@ -740,6 +779,7 @@ PathResult StaticPath::run(const State& initial) const {
       // stress-controlled again, from the q/P reached, on the grid of the load step.
       takeover = false;
       direction = -1;
+      out.turns.push_back(turning_point(b.state, out.records));
       step = nominal;
       halvings = 0;
       flat_steps = 0;
@@ -748,7 +788,10 @@ PathResult StaticPath::run(const State& initial) const {
     }
     if (by_strain) continue;
     if (next_turn < turns.size()) {
-      if (direction > 0 && q >= turns[next_turn]) direction = -1;
+      if (direction > 0 && q >= turns[next_turn]) {
+        direction = -1;
+        out.turns.push_back(turning_point(b.state, out.records));
+      }
       else if (direction < 0 && q <= 0.0) direction = 1, ++next_turn;  // q was snapped onto the goal
     }
   }
@@ -774,13 +817,16 @@ PathResult StaticPath::run(const State& initial) const {
 void write_path_csv(const PathResult& r, const std::string& path) {
   write_file_atomic(path, [&](std::ostream& o) {
     o << "eps_a,eps_v,q_over_P,sigma_1,sigma_2,sigma_3,n_sliding,n_open,iterations,halvings,residual,"
-         "max_force,max_torque,stress_error,coulomb_excess,min_slip_work,gmres_iterations,factorizations\n";
+         "max_force,max_torque,stress_error,coulomb_excess,min_slip_work,gmres_iterations,factorizations,"
+         "n_new_contacts,max_new_overlap\n";
     char buf[512];
     for (const auto& x : r.records) {
-      std::snprintf(buf, sizeof buf, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d,%d\n",
+      std::snprintf(buf, sizeof buf,
+                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d,%d,%d,%.4g\n",
                     x.eps_a, x.eps_v, x.q_over_P, x.sigma[0], x.sigma[1], x.sigma[2], x.n_sliding, x.n_open,
                     x.iterations, x.halvings, x.residual, x.max_force, x.max_torque, x.stress_error,
-                    x.coulomb_excess, x.min_slip_work, x.gmres_iterations, x.factorizations);
+                    x.coulomb_excess, x.min_slip_work, x.gmres_iterations, x.factorizations, x.n_new_contacts,
+                    x.max_new_overlap);
       o << buf;
     }
   });
@@ -794,6 +840,11 @@ nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
   j["q_over_P_end"] = r.q_end;
   j["q_over_P_peak"] = r.q_peak;
   j["strain_takeover_at"] = r.takeover_q >= 0 ? nlohmann::json(r.takeover_q) : nlohmann::json(nullptr);
+  j["new_contacts_from"] = r.new_contacts_q >= 0 ? nlohmann::json(r.new_contacts_q) : nlohmann::json(nullptr);
+  j["turning_points"] = nlohmann::json::array();
+  for (const TurningPoint& t : r.turns)
+    j["turning_points"].push_back({{"record", t.record}, {"q_over_P", t.q_over_P}, {"eps_a", t.eps_a},
+                                   {"E_m", std::isfinite(t.E_m) ? nlohmann::json(t.E_m) : nlohmann::json(nullptr)}});
   j["increments"] = r.records.empty() ? 0 : r.records.size() - 1;
   j["pressure"] = r.pressure;
   j["active_grains"] = r.active_grains;
@@ -811,7 +862,8 @@ nlohmann::json to_json(const PathResult& r, const PathSettings& s) {
   if (!r.records.empty()) {
     const auto& last = r.records.back();
     j["last"] = {{"eps_a", last.eps_a}, {"eps_v", last.eps_v}, {"q_over_P", last.q_over_P},
-                 {"n_sliding", last.n_sliding}, {"n_open", last.n_open}, {"residual", last.residual}};
+                 {"n_sliding", last.n_sliding}, {"n_open", last.n_open}, {"residual", last.residual},
+                 {"n_new_contacts", last.n_new_contacts}, {"max_new_overlap", last.max_new_overlap}};
     double worst = 0;
     for (const auto& x : r.records) worst = std::max(worst, x.residual);
     j["max_residual"] = worst;

@@ -69,6 +69,11 @@ struct IncrementRecord {
   double max_force = 0, max_torque = 0, stress_error = 0;
   double coulomb_excess = 0;     // max (|FT| - mu FN) / (mu <FN>), <= 1e-9 when satisfied
   double min_slip_work = 0;      // min over sliding contacts of -FT.d(u_t) / (<FN> a), >= 0 ok
+  // Pairs outside the fixed network that overlap (h > 0): contacts the network ignores, as MD
+  // NCC does. Where they appear the fixed-network response stops describing the packing (new
+  // contacts would form: regime II). Deepest of them as h / min(Ri, Rj).
+  int n_new_contacts = 0;
+  double max_new_overlap = 0;
 };
 
 // LimitLoad: under stress control, q/P stopped growing (a peak or a plateau, found by the
@@ -88,13 +93,25 @@ struct FailureCertificate {
   std::string verdict;
 };
 
+// A load reversal (--unload-at) and the Young modulus E_m of the network there (ModuliSolver,
+// normal strains, contacts touching at the turn): the slope the unloading should start with
+// (SPEC §7 check 4), without writing the state out and reading it back (a state that carries
+// overlaps the fixed network ignores may be refused as input: IncrementRecord::n_new_contacts).
+struct TurningPoint {
+  std::size_t record = 0;  // index into PathResult::records
+  double q_over_P = 0, eps_a = 0;
+  double E_m = 0;          // NaN when the moduli solver failed
+};
+
 struct PathResult {
   std::vector<IncrementRecord> records;  // records[0]: the initial state
+  std::vector<TurningPoint> turns;
   PathEnd end = PathEnd::MaxIncrements;
   std::string reason;
   double q_end = 0;                      // q/P of the last accepted increment
   double q_peak = 0;                     // largest q/P along the path
   double takeover_q = -1;                // q/P where strain increments took over (-1: never)
+  double new_contacts_q = -1;            // q/P of the first increment with a new contact (-1: none)
   double pressure = 0;                   // P: the lateral stresses held
   double seconds = 0;             // wall time
   double cpu_seconds = 0;         // process CPU time over the run (all threads)
