@@ -558,15 +558,15 @@ FailureCertificate certify_failure(const State& last, double P, double q_failed,
 
 }  // namespace
 
-// The axial strain increment expected to raise sigma_1 by `gain` (Pa), from the secant slope of
-// the last two accepted increments; never less than the last increment's strain (a flat or
-// descending secant near a peak would ask for an unbounded or negative step).
+// The size of the axial strain increment expected to change sigma_1 by `gain` (Pa), from the
+// secant slope of the last two accepted increments; never less than the last increment's strain
+// (a flat or descending secant near a peak would ask for an unbounded or negative step).
 double takeover_strain(const std::vector<IncrementRecord>& rec, double gain) {
   const IncrementRecord& x = rec[rec.size() - 1];
   const IncrementRecord& y = rec[rec.size() - 2];
   const double de = x.eps_a - y.eps_a, ds = x.sigma[0] - y.sigma[0];
   const double last = std::max(std::abs(de), 1e-12);
-  if (!(ds > 0) || !(de > 0)) return last;
+  if (!(ds * de > 0)) return last;
   return std::clamp(gain * de / ds, last, 100 * last);
 }
 
@@ -668,10 +668,17 @@ PathResult StaticPath::run(const State& initial) const {
     } else if (takeover) {
       // Axial strain sized to the load step by the last secant slope (at least the last increment's
       // strain, so that a flat part of the curve is crossed), halved like a load step on failure.
+      // Unloading (after a turning point reached this way) goes on by strain decrements, the first
+      // sized by E_m at the turn: where stress increments fail on loading, they fail on unloading
+      // too (the 4000-grain C state, docs/static-solver.md).
       l.axis1_fixed = true;
-      const double goal = next_turn < turns.size() ? std::min(turns[next_turn], set.q_max) : set.q_max;
-      const double gain = std::min(nominal, std::max(goal - q, 1e-3 * nominal)) * P;
-      l.e1 = takeover_strain(out.records, gain) * step / nominal;
+      const double goal =
+          direction < 0 ? 0.0 : next_turn < turns.size() ? std::min(turns[next_turn], set.q_max) : set.q_max;
+      const double gain = std::min(nominal, std::max(direction * (goal - q), 1e-3 * nominal)) * P;
+      const bool just_turned = !out.turns.empty() && out.turns.back().record == out.records.size() - 1;
+      const double size = just_turned && out.turns.back().E_m > 0 ? gain / out.turns.back().E_m
+                                                                  : takeover_strain(out.records, gain);
+      l.e1 = direction * size * step / nominal;
     } else {
       const double goal = next_turn < turns.size() ? (direction > 0 ? turns[next_turn] : 0.0) : set.q_max;
       // On the grid of the step (the state's own q/P, ~1e-7, would otherwise leave a sliver at the end).
@@ -685,7 +692,7 @@ PathResult StaticPath::run(const State& initial) const {
     }
     // Previous increment as predictor, scaled by the ratio of the load steps (same direction only).
     Eigen::VectorXd guess;
-    if (takeover && last_dq.size() && last_e1 > 0) guess = (l.e1 / last_e1) * last_dq;
+    if (takeover && last_dq.size() && last_e1 * l.e1 > 0) guess = (l.e1 / last_e1) * last_dq;
     else if (!takeover && last_dq.size() && last_direction == direction) guess = (step / last_step) * last_dq;
     NewtonOutcome nw = newton(b, l, set, a, P, guess, ws);
     if (!nw.converged) {
@@ -750,7 +757,7 @@ PathResult StaticPath::run(const State& initial) const {
     report_progress(set, out, t0, last_report, strain_control || takeover);
     load.sigma = l.sigma;
     if (strain_control || takeover) load.sigma[0] = rec.sigma[0];
-    if (takeover) {
+    if (takeover && direction > 0) {
       // A peak or a plateau: two strain steps in a row raised q/P by less than 1e-3 of the load
       // step (of the halved one, when strain steps had to be halved).
       flat_steps = q < q_before + 1e-3 * step ? flat_steps + 1 : 0;
@@ -769,20 +776,28 @@ PathResult StaticPath::run(const State& initial) const {
       --halvings;
     }
     const bool by_strain = strain_control || takeover;
-    if (by_strain ? q >= set.q_max - 1e-9 * std::max(1.0, set.q_max) : final_step) {
+    if (by_strain ? direction > 0 && q >= set.q_max - 1e-9 * std::max(1.0, set.q_max) : final_step) {
       out.end = PathEnd::ReachedQmax;
       out.reason = "reached q-max";
       break;
     }
-    if (takeover && next_turn < turns.size() && q >= turns[next_turn]) {
-      // A turning point reached by strain increments (at or just past it): the unloading is
-      // stress-controlled again, from the q/P reached, on the grid of the load step.
-      takeover = false;
+    if (takeover && direction > 0 && next_turn < turns.size() && q >= turns[next_turn]) {
+      // A turning point reached by strain increments (at or just past it): unload by strain
+      // decrements from the q/P reached.
       direction = -1;
+      flat_steps = 0;
+      last_dq.resize(0);  // the loading increment is no predictor of the (elastic) unloading
       out.turns.push_back(turning_point(b.state, out.records));
+      continue;
+    }
+    if (takeover && direction < 0 && q <= 1e-3 * nominal) {
+      // Unloaded (q = 0 within 1e-3 of the load step, or just below): reload under stress
+      // control, taken over again where it fails.
+      takeover = false;
+      direction = 1;
+      ++next_turn;
       step = nominal;
       halvings = 0;
-      flat_steps = 0;
       last_dq.resize(0);
       continue;
     }
@@ -791,8 +806,10 @@ PathResult StaticPath::run(const State& initial) const {
       if (direction > 0 && q >= turns[next_turn]) {
         direction = -1;
         out.turns.push_back(turning_point(b.state, out.records));
+      } else if (direction < 0 && q <= 0.0) {
+        direction = 1;  // q was snapped onto the goal
+        ++next_turn;
       }
-      else if (direction < 0 && q <= 0.0) direction = 1, ++next_turn;  // q was snapped onto the goal
     }
   }
   if (out.end == PathEnd::MaxIncrements) out.reason = "increment budget exhausted";
