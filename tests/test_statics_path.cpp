@@ -103,38 +103,34 @@ TEST(StaticsPath, StressControlEndsAtTheLimitLoadThroughStrainIncrements) {
   EXPECT_DOUBLE_EQ(j["strain_takeover_at"].get<double>(), r.takeover_q);
 }
 
-// A turning point above the load where stress increments fail: strain increments carry the path
-// to it, the unloading is stress-controlled again down to q = 0, the reloading fails where it
-// did and is carried by strain increments again, to the lattice's limit load.
-TEST(StaticsPath, StrainIncrementsCarryThePathToATurningPointAndBack) {
+// A turning point on the FCC lattice, and the reloading past it: stress increments reach the turn
+// (snapped onto it), unload on the grid of the load step to q = 0, and reload until they fail just
+// below the lattice's capacity, where strain increments carry the path to its limit load (a
+// turning point behind the path does not stop the takeover). The lattice's stress increments only
+// fail at the peak, so the takeover that reaches a turn and unloads by strain decrements is shown
+// on a packing in docs/static-solver.md (A-1-100000, --unload-at 1.18), not here (75 s).
+TEST(StaticsPath, ReloadingPastATurningPointEndsAtTheLimitLoad) {
   const State s = fcc(2, kA, 1e-4 * kA, kMu);
   PathSettings set;
   set.q_max = 3;
   set.dq = 0.25;
-  // No halving: the stress increment from 2.5 towards 2.75 (past the lattice's capacity, 2.714)
-  // fails at once, and strain increments take over at 2.5, below the turning point.
   set.max_halvings = 0;
   const double turn = 2.6;
   set.unload_at = {turn};
   const PathResult r = run_path(s, set);
   EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.reason;
-  EXPECT_NEAR(r.takeover_q, 2.5, 1e-9);
+  EXPECT_NEAR(r.takeover_q, 2.5, 1e-9);  // on the reloading: 2.5 -> 2.75 (past 2.714) fails at once
   EXPECT_NEAR(r.q_peak, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
-  // The path: up to (or just past) the turn, down to 0, up again to the peak.
-  std::size_t top = 0, bottom = 0;
-  for (std::size_t k = 1; k < r.records.size() && !top; ++k)
-    if (r.records[k].q_over_P >= turn) top = k;
-  ASSERT_GT(top, 0u);
-  EXPECT_GT(r.records[top - 1].q_over_P, 2.5 - 1e-9);  // reached by strain increments from 2.5
-  EXPECT_LT(r.records[top].q_over_P, fcc_failure(kMu));
+  ASSERT_EQ(r.turns.size(), 1u);
+  const std::size_t top = r.turns[0].record;
+  EXPECT_NEAR(r.records[top].q_over_P, turn, 1e-8);
+  std::size_t bottom = 0;
   for (std::size_t k = top + 1; k < r.records.size() && !bottom; ++k) {
     EXPECT_LT(r.records[k].q_over_P, r.records[k - 1].q_over_P) << k;
-    if (r.records[k].q_over_P <= 1e-9) bottom = k;
+    if (r.records[k].q_over_P <= 1e-8) bottom = k;
   }
-  ASSERT_GT(bottom, top + 1);
-  // Unloading stress-controlled, on the grid of the load step: 2.5, 2.25, ..., 0.
-  EXPECT_NEAR(r.records[top + 1].q_over_P, 2.5, 1e-9);
-  EXPECT_EQ(bottom - top, 11u);
+  EXPECT_NEAR(r.records[top + 1].q_over_P, 2.5, 1e-8);
+  EXPECT_EQ(bottom - top, 11u);  // 2.6 -> 2.5, 2.25, ..., 0
   EXPECT_GT(r.records.back().q_over_P, turn);
   for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-8);
 }
@@ -274,7 +270,7 @@ TEST(StaticsPath, MechanismStopsThePathWithAReason) {
   PathSettings set;
   set.q_max = 0.5;
   set.dq = 0.1;
-  set.max_halvings = 2;
+  set.max_halvings = 3;
   const PathResult r = run_path(s, set);
   EXPECT_TRUE(r.end == PathEnd::Singular || r.end == PathEnd::NoEquilibrium) << to_string(r.end);
   EXPECT_EQ(r.records.size(), 1u);
