@@ -16,6 +16,17 @@ inline void expect_bits(const Vec3& a, const Vec3& b) {
   for (int k = 0; k < 3; ++k) EXPECT_BITS(a[k], b[k]);
 }
 
+// Positions, radii, velocities and spins, grain by grain.
+inline void expect_same_grains(const Grains& a, const Grains& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    expect_bits(a.x[k], b.x[k]);
+    EXPECT_BITS(a.r[k], b.r[k]);
+    expect_bits(a.v[k], b.v[k]);
+    expect_bits(a.w[k], b.w[k]);
+  }
+}
+
 inline void expect_same_state(const State& a, const State& b) {
   EXPECT_BITS(a.time, b.time);
   expect_bits(a.cell.L, b.cell.L);
@@ -29,13 +40,7 @@ inline void expect_same_state(const State& a, const State& b) {
     EXPECT_EQ(a.control.axis[q].mode, b.control.axis[q].mode);
     EXPECT_BITS(a.control.axis[q].value, b.control.axis[q].value);
   }
-  ASSERT_EQ(a.grains.size(), b.grains.size());
-  for (std::size_t k = 0; k < a.grains.size(); ++k) {
-    expect_bits(a.grains.x[k], b.grains.x[k]);
-    EXPECT_BITS(a.grains.r[k], b.grains.r[k]);
-    expect_bits(a.grains.v[k], b.grains.v[k]);
-    expect_bits(a.grains.w[k], b.grains.w[k]);
-  }
+  expect_same_grains(a.grains, b.grains);
   ASSERT_EQ(a.contacts.size(), b.contacts.size());
   for (std::size_t k = 0; k < a.contacts.size(); ++k) {
     const Contact &p = a.contacts[k], &q = b.contacts[k];

@@ -235,13 +235,7 @@ TEST(IoLammps, DataRoundTripIsExactForPositionsRadiiVelocities) {
     const std::string path = dir.file(std::string("packing") + ext);
     write_state(s, path);
     const State t = read_state(path);
-    ASSERT_EQ(t.grains.size(), s.grains.size());
-    for (std::size_t k = 0; k < s.grains.size(); ++k) {
-      expect_bits(t.grains.x[k], s.grains.x[k]);
-      EXPECT_BITS(t.grains.r[k], s.grains.r[k]);
-      expect_bits(t.grains.v[k], s.grains.v[k]);
-      expect_bits(t.grains.w[k], s.grains.w[k]);
-    }
+    expect_same_grains(t.grains, s.grains);
     expect_bits(t.cell.L, s.cell.L);
     EXPECT_BITS(t.material.density, s.material.density);
     EXPECT_EQ(t.contacts.size(), s.contacts.size());

@@ -145,11 +145,7 @@ Command add_static_command(CLI::App& app) {
               if (stem.size() > 4 && stem.substr(stem.size() - 4) == ".csv") stem.resize(stem.size() - 4);
               write_file_atomic(stem + ".json", [&](std::ostream& o) { o << j.dump(2) << '\n'; });
             }
-            if (!a->state_out.empty()) {  // a state holds touching contacts only: the opened ones are dropped
-              State last = r.final_state;
-              std::erase_if(last.contacts, [](const Contact& c) { return !(c.h > 0); });
-              write_state(last, a->state_out);
-            }
+            if (!a->state_out.empty()) write_state(statics::with_touching_contacts(r.final_state), a->state_out);
             std::printf("%s: %s\n", statics::to_string(r.end), r.reason.c_str());
             if (r.takeover_q >= 0)
               std::printf("stress increments failed at q/P = %.6g; axial-strain increments continued to q/P %.6g "

@@ -448,13 +448,21 @@ void accept(Base& b, const Trial& t) {
   // The network's own branch vectors follow the same map (no re-imaging: the network is fixed).
 }
 
+}  // namespace
+
+State with_touching_contacts(State s) {
+  std::erase_if(s.contacts, [](const Contact& c) { return !(c.h > 0); });
+  return s;
+}
+
+namespace {
+
 TurningPoint turning_point(const State& s, const std::vector<IncrementRecord>& records) {
   TurningPoint tp;
   tp.record = records.size() - 1;
   tp.q_over_P = records.back().q_over_P;
   tp.eps_a = records.back().eps_a;
-  State touching = s;
-  std::erase_if(touching.contacts, [](const Contact& c) { return !(c.h > 0); });
+  const State touching = with_touching_contacts(s);
   ModuliSettings ms;
   ms.strains = StrainDofs::Diagonal;
   ModuliSolver m(ms);
@@ -781,34 +789,24 @@ PathResult StaticPath::run(const State& initial) const {
       out.reason = "reached q-max";
       break;
     }
-    if (takeover && direction > 0 && next_turn < turns.size() && q >= turns[next_turn]) {
-      // A turning point reached by strain increments (at or just past it): unload by strain
-      // decrements from the q/P reached.
+    // Turning points (stress control, and the strain increments that took it over). A turn is
+    // reached at or, by strain increments, just past it; the unloading goes on under the same
+    // control. The bottom is q = 0: stress increments snap onto it, strain decrements end within
+    // 1e-3 of the load step or just below, and the reloading is stress-controlled again.
+    if (strain_control || next_turn >= turns.size()) continue;
+    if (direction > 0 && q >= turns[next_turn]) {
       direction = -1;
       flat_steps = 0;
       last_dq.resize(0);  // the loading increment is no predictor of the (elastic) unloading
       out.turns.push_back(turning_point(b.state, out.records));
-      continue;
-    }
-    if (takeover && direction < 0 && q <= 1e-3 * nominal) {
-      // Unloaded (q = 0 within 1e-3 of the load step, or just below): reload under stress
-      // control, taken over again where it fails.
-      takeover = false;
+    } else if (direction < 0 && q <= 1e-3 * nominal) {
       direction = 1;
       ++next_turn;
-      step = nominal;
-      halvings = 0;
-      last_dq.resize(0);
-      continue;
-    }
-    if (by_strain) continue;
-    if (next_turn < turns.size()) {
-      if (direction > 0 && q >= turns[next_turn]) {
-        direction = -1;
-        out.turns.push_back(turning_point(b.state, out.records));
-      } else if (direction < 0 && q <= 0.0) {
-        direction = 1;  // q was snapped onto the goal
-        ++next_turn;
+      if (takeover) {
+        takeover = false;
+        step = nominal;
+        halvings = 0;
+        last_dq.resize(0);
       }
     }
   }

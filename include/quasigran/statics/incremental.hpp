@@ -124,6 +124,10 @@ struct PathResult {
   FailureCertificate capacity;    // filled when the path failed and settings.certify_failure
 };
 
+// The state with the contacts that touch (h > 0) only: a path's final state keeps the network's
+// opened contacts, which a State file does not hold.
+State with_touching_contacts(State s);
+
 class StaticPath {
  public:
   explicit StaticPath(PathSettings settings = {}) : settings_(std::move(settings)) {}
