@@ -107,8 +107,8 @@ TEST(StaticsPath, StressControlEndsAtTheLimitLoadThroughStrainIncrements) {
 // (snapped onto it), unload on the grid of the load step to q = 0, and reload until they fail just
 // below the lattice's capacity, where strain increments carry the path to its limit load (a
 // turning point behind the path does not stop the takeover). The lattice's stress increments only
-// fail at the peak, so the takeover that reaches a turn and unloads by strain decrements is shown
-// on a packing in docs/static-solver.md (A-1-100000, --unload-at 1.18), not here (75 s).
+// fail at the peak: the takeover that reaches a turn and unloads by strain decrements is the
+// next test's, on a packing.
 TEST(StaticsPath, ReloadingPastATurningPointEndsAtTheLimitLoad) {
   const State s = fcc(2, kA, 1e-4 * kA, kMu);
   PathSettings set;
@@ -133,6 +133,45 @@ TEST(StaticsPath, ReloadingPastATurningPointEndsAtTheLimitLoad) {
   EXPECT_EQ(bottom - top, 11u);  // 2.6 -> 2.5, 2.25, ..., 0
   EXPECT_GT(r.records.back().q_over_P, turn);
   for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-8);
+}
+
+// A turning point above the load where stress increments fail (the shipped 250-grain packing:
+// they fail at q/P ~0.063, strain increments go on to the peak ~0.084): strain increments
+// carry the path to the turn, strain decrements unload it to q = 0 with the slope of E_m of the
+// network at the turn (ModuliSolver, an independent computation: SPEC §7 check 4), and the
+// reloading, stress-controlled, is taken over again and ends near the peak, above the turn.
+TEST(StaticsPath, StrainIncrementsCarryThePathToATurningPointAndUnloadIt) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/packings/mu03-250.state");
+  PathSettings set;
+  set.dq = 0.025;
+  set.q_max = 0.2;
+  const double turn = 0.075;
+  set.unload_at = {turn};
+  const PathResult r = run_path(s, set);
+  // Near this network's peak the path is sensitive to round-off (the thread count of the linear
+  // algebra): it ends at the limit load or a failed strain increment there, above the turn.
+  EXPECT_TRUE(r.end == PathEnd::LimitLoad || r.end == PathEnd::NoEquilibrium) << r.reason;
+  ASSERT_GT(r.takeover_q, 0.0);
+  EXPECT_LT(r.takeover_q, turn);  // the turn is reached by strain increments
+  ASSERT_EQ(r.turns.size(), 1u);
+  const std::size_t top = r.turns[0].record;
+  EXPECT_GE(r.records[top].q_over_P, turn);
+  EXPECT_LT(r.records[top].q_over_P, turn + 1e-3);  // approached, not overshot
+  std::size_t bottom = 0;
+  for (std::size_t k = top + 1; k < r.records.size() && !bottom; ++k) {
+    EXPECT_LT(r.records[k].q_over_P, r.records[k - 1].q_over_P) << k;
+    if (r.records[k].q_over_P <= 1e-3 * set.dq) bottom = k;
+  }
+  ASSERT_GT(bottom, top + 1);
+  EXPECT_GT(r.records[bottom].q_over_P, -0.1 * set.dq);  // the last decrement lands at q = 0
+  // The first unloading decrement (a third of the load) starts with E_m of the loaded network:
+  // measured 0.971 E_m (the secant falls as the unloading proceeds: 0.951 after 0.048 P).
+  const IncrementRecord &at = r.records[top], &next = r.records[top + 1];
+  const double slope = (at.sigma[0] - next.sigma[0]) / (at.eps_a - next.eps_a);
+  ASSERT_TRUE(std::isfinite(r.turns[0].E_m));
+  EXPECT_NEAR(slope / r.turns[0].E_m, 1.0, 0.05);
+  EXPECT_GT(r.q_peak, turn);
+  for (const auto& x : r.records) EXPECT_LT(x.residual, set.verify_tol);
 }
 
 // Strain control passes the peak: q stays on the plateau of the failed lattice while the lateral

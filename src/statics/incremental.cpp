@@ -567,15 +567,19 @@ FailureCertificate certify_failure(const State& last, double P, double q_failed,
 }  // namespace
 
 // The size of the axial strain increment expected to change sigma_1 by `gain` (Pa), from the
-// secant slope of the last two accepted increments; never less than the last increment's strain
-// (a flat or descending secant near a peak would ask for an unbounded or negative step).
+// secant slope of the last two accepted increments, within 1e-3 to 100 times the last
+// increment's strain; the last increment's strain again where the secant is flat or of the
+// wrong sign (near a peak it would ask for an unbounded or negative step: the same strain
+// crosses a flat part of the curve). Smaller steps only where the goal (a turning point, q = 0
+// at the end of an unloading, q-max) is near: a floor at the last strain overshot q = 0 by 0.7
+// of a load step on mu03-250.
 double takeover_strain(const std::vector<IncrementRecord>& rec, double gain) {
   const IncrementRecord& x = rec[rec.size() - 1];
   const IncrementRecord& y = rec[rec.size() - 2];
   const double de = x.eps_a - y.eps_a, ds = x.sigma[0] - y.sigma[0];
   const double last = std::max(std::abs(de), 1e-12);
   if (!(ds * de > 0)) return last;
-  return std::clamp(gain * de / ds, last, 100 * last);
+  return std::clamp(gain * de / ds, 1e-3 * last, 100 * last);
 }
 
 // A line on stderr every progress_seconds: where the path is, its rate, and (stress control)
