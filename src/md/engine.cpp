@@ -154,7 +154,6 @@ void Engine::rebuild() {
   set_pair_constants(fresh);
   pairs_ = std::move(fresh);
   std::fill(displacement_.begin(), displacement_.end(), Vec3::Zero());
-  max_displacement_ = 0;
   cell_at_build_ = state_.cell.L;
   ++rebuilds_;
 }
@@ -165,7 +164,6 @@ void Engine::step() {
   update_strain_rate();
   const Vec3 stretch = Vec3::Ones() - dt * eps_dot_;
   state_.cell.L = state_.cell.L.cwiseProduct(stretch);
-  bool rebuilt = false;
   const int threads = prepare_split();
   // One parallel region per step: half kick and drift, the list check, pair forces, gather and
   // half kick, ordered by two barriers. Each thread works on its own contiguous blocks
@@ -198,12 +196,10 @@ void Engine::step() {
 #pragma omp single
       {
         rebuild();
-        rebuilt = true;
         begin_reductions();
         pair_split_.resize(threads, chunk_count(pairs_.size()));
       }
     }
-    if (t == 0) max_displacement_ = rebuilt ? 0.0 : std::sqrt(max_all);
     const double t1 = now();
     pair_force_chunks(dt, pair_split_.range(t, team));
     const double t_pair = now();

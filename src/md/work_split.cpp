@@ -16,13 +16,13 @@ constexpr double kMinShareOfEqual = 0.2;
 
 void WorkSplit::resize(int threads, std::size_t blocks) {
   const auto T = static_cast<std::size_t>(std::max(threads, 1));
-  if (share_.size() != T) {
+  const bool new_team = share_.size() != T;
+  if (new_team) {
     share_.assign(T, 1.0 / static_cast<double>(T));
     slot_.assign(T, Slot{});
     steps_ = 0;
-    blocks_ = blocks + 1;  // force the bounds below
   }
-  if (blocks != blocks_) {
+  if (new_team || blocks != blocks_) {
     blocks_ = blocks;
     place_bounds();
   }

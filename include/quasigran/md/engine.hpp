@@ -106,7 +106,6 @@ class Engine {
   // normalized), then follow the measured speeds (WorkSplit). Results do not depend on them.
   void set_thread_shares(const std::vector<double>& shares);
   const WorkSplit& pair_split() const { return pair_split_; }
-  const WorkSplit& grain_split() const { return grain_split_; }
 
   // Seconds each thread of step() spent in each phase since the engine started (or the last
   // reset): opening kick and drift, pair forces, gather and closing kick, and at the two
@@ -152,7 +151,6 @@ class Engine {
   PairList pairs_;
   std::vector<Vec3> force_, torque_, displacement_;  // displacement since the last rebuild
   Vec3 cell_at_build_ = Vec3::Ones();
-  double max_displacement_ = 0;
 
   Vec3 eps_dot_ = Vec3::Zero();
   Mat3 virial_ = Mat3::Zero(), kinetic_tensor_ = Mat3::Zero();
