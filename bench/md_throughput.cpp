@@ -81,6 +81,7 @@ double cpu_now() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 std::uint64_t g_checksum = 0;
+long g_rebuilds = 0;
 
 std::uint64_t checksum(const Grains& g) {
   std::uint64_t h = 1469598103934665603ull;
@@ -106,6 +107,7 @@ double throughput(const State& start, int threads, long steps, double dt) {
   md::Engine e(s, set);
   e.run(100);  // warm-up
   e.reset_thread_times();
+  const long rebuilds_before = e.rebuilds();
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = cpu_now();
   e.run(steps);
@@ -114,6 +116,7 @@ double throughput(const State& start, int threads, long steps, double dt) {
   g_wall_seconds = sec;
   g_final_pressure = e.stress().trace() / 3;
   g_checksum = checksum(s.grains);
+  g_rebuilds = e.rebuilds() - rebuilds_before;
   g_phases.clear();
   for (const auto& t : e.thread_times()) {
     char buf[160];
@@ -171,10 +174,10 @@ int main(int argc, char** argv) {
       // per CPU second: on a busy machine a 1-thread run's CPU time is steadier than its wall time
       std::printf("{\"grains\": %zu, \"steps\": %ld, \"threads\": %d, \"particle_steps_per_s\": %.4g, "
                   "\"particle_steps_per_cpu_s\": %.4g, \"pressure_after_run\": %.17g, \"checksum\": \"%016llx\", "
-                  "\"pair_shares\": [%s], \"wall_s\": %.4f, \"thread_seconds_drift_pairs_gather_barriers\": [%s]}\n",
+                  "\"pair_shares\": [%s], \"list_rebuilds\": %ld, \"wall_s\": %.4f, \"thread_seconds_drift_pairs_gather_barriers\": [%s]}\n",
                   s.grains.size(), steps, only_threads, rate,
                   static_cast<double>(steps) * static_cast<double>(s.grains.size()) / g_cpu_seconds, g_final_pressure,
-                  static_cast<unsigned long long>(g_checksum), g_shares.c_str(), g_wall_seconds, g_phases.c_str());
+                  static_cast<unsigned long long>(g_checksum), g_shares.c_str(), g_rebuilds, g_wall_seconds, g_phases.c_str());
       return 0;
     }
     const double one = throughput(s, 1, steps, dt);

@@ -5,6 +5,10 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <omp.h>
 
 namespace qg::md {
@@ -23,6 +27,19 @@ std::size_t chunk_count(std::size_t n, std::size_t chunk = kChunk) { return (n +
 
 // Seconds on a monotonic clock (omp_get_wtime: a vDSO call, ~20 ns).
 double now() { return omp_get_wtime(); }
+
+// Gather entries [b, e) of a grain of radius rk added to F and T, in entry order. The only
+// place these sums are written, so that a sum continued by another thread (Engine::lead_) is
+// bitwise the sum one thread takes.
+inline void add_entries(const PairList& P, int b, int e, double rk, Vec3& F, Vec3& T) {
+  for (int q = b; q < e; ++q) {
+    const PairList::Result& o = P.results[static_cast<std::size_t>(P.entry[q] >> 1)];
+    const Vec3 f = o.force();
+    if (P.entry[q] & 1) F += f;
+    else F -= f;
+    T -= (rk - 0.5 * o.h) * o.torque_axis();  // torque -(R - h/2) n x ft
+  }
+}
 
 }  // namespace
 
@@ -164,56 +181,61 @@ void Engine::step() {
   update_strain_rate();
   const Vec3 stretch = Vec3::Ones() - dt * eps_dot_;
   state_.cell.L = state_.cell.L.cwiseProduct(stretch);
-  const int threads = prepare_split();
-  // One parallel region per step: half kick and drift, the list check, pair forces, gather and
-  // half kick, ordered by two barriers. Each thread works on its own contiguous blocks
-  // (WorkSplit), the same from step to step.
+  int threads = prepare_split();
+  // A bound on the largest displacement since the list was built, this step's drift included,
+  // from what the last gather saw (|d + dt (v + dt/2 F/m)| <= |d| + dt |v| + dt^2/2 |F/m|): the
+  // list is rebuilt here, serially, and the threads then need no barrier to agree on it.
+  double d2 = 0, v2 = 0, a2 = 0;
+  for (int t = 0; t < threads; ++t) {
+    d2 = std::max(d2, thread_max_[t].displacement2);
+    v2 = std::max(v2, thread_max_[t].velocity2);
+    a2 = std::max(a2, thread_max_[t].acceleration2);
+  }
+  if (needs_rebuild(std::sqrt(d2) + dt * std::sqrt(v2) + hdt * dt * std::sqrt(a2))) {
+    rebuild();
+    begin_reductions();
+    threads = prepare_split();
+  }
+  ++epoch_;
+  // One parallel region per step: half kick and drift, pair forces, gather and half kick. Each
+  // thread works on its own contiguous blocks (WorkSplit) and, within them, first on those that
+  // need nothing of another thread; it waits for the others' drifts (pair forces) or pairs
+  // (gather) only before the blocks that do, usually long after the others have got there.
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), team = omp_get_num_threads();
+    if (team != placed_team_) {
+#pragma omp single
+      place_split(team);  // (only when the runtime gives fewer threads than asked)
+    }
+    const ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
     const double t0 = now();
-    double max_d2 = 0;
-    const auto mine = grain_split_.range(t, team);
+    const auto mine = grain_range(t, team);
     const std::size_t n = g.size();
     for (std::size_t k = mine.begin * kGrainChunk; k < std::min(n, mine.end * kGrainChunk); ++k) {
       g.v[k] += hdt * inv_mass_[k] * force_[k];
       g.w[k] += hdt * inv_inertia_[k] * torque_[k];
       const Vec3 du = dt * g.v[k];
       displacement_[k] += du;
-      max_d2 = std::max(max_d2, displacement_[k].squaredNorm());
       g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
     }
-    thread_max_[t].value = max_d2;
-    const double t_drift = now();
-#pragma omp barrier
-    // Every thread takes the same decision from the same maximum: no barrier unless the list
-    // is rebuilt (rarely), by one thread.
-    double max_all = 0;
-    for (int k = 0; k < team; ++k) max_all = std::max(max_all, thread_max_[k].value);
-    if (needs_rebuild(std::sqrt(max_all))) {
-#pragma omp barrier
-      // (all threads have decided before the list and the reference cell change)
-#pragma omp single
-      {
-        rebuild();
-        begin_reductions();
-        pair_split_.resize(threads, chunk_count(pairs_.size()));
-      }
-    }
+    drifted_[t].epoch.store(epoch_, std::memory_order_release);
     const double t1 = now();
-    pair_force_chunks(dt, pair_split_.range(t, team));
-    const double t_pair = now();
-#pragma omp barrier
+    const double waited_pairs = pair_force_blocks(dt, plan, t, team);
+    sum_gather_leads(t);
+    pairs_done_[t].epoch.store(epoch_, std::memory_order_release);
     const double t2 = now();
-    gather_chunks(hdt, mine);
+    const double waited_gather = gather_blocks(hdt, plan, t, team);
     const double t3 = now();
-    pair_split_.record(t, t_pair - t1);
-    grain_split_.record(t, (t_drift - t0) + (t3 - t2));
+    // The split balances whole steps, not the pair phase alone: nothing in a step waits for all
+    // threads but its end, and the thread with the boundary's grains pays for them in its drift
+    // and gather (the other cores' copies of their lines).
+    pair_split_.record(t, (t3 - t0) - waited_pairs - waited_gather);
     ThreadTimes& clock = thread_times_[t];
-    clock.drift += t_drift - t0;
-    clock.pairs += t_pair - t1;
-    clock.gather += t3 - t2;
-    clock.waiting += (t1 - t_drift) + (t2 - t_pair);
+    clock.drift += t1 - t0;
+    clock.pairs += t2 - t1 - waited_pairs;
+    clock.gather += t3 - t2 - waited_gather;
+    clock.waiting += waited_pairs + waited_gather;
   }
   end_split_step();
   finish_reductions(dt);
@@ -221,26 +243,141 @@ void Engine::step() {
   ++steps_;
 }
 
+bool Engine::others_reached(const std::vector<Signal>& signal, int t, int team) const {
+  for (int u = 0; u < team; ++u)
+    if (u != t && signal[u].epoch.load(std::memory_order_acquire) < epoch_) return false;
+  return true;
+}
+
+double Engine::wait_for_others(const std::vector<Signal>& signal, int t, int team) const {
+  const double start = now();
+  while (!others_reached(signal, t, team)) {
+#if defined(__x86_64__)
+    _mm_pause();
+#endif
+  }
+  return now() - start;
+}
+
 int Engine::prepare_split() {
   const int threads = std::max(omp_get_max_threads(), 1);
   if (static_cast<int>(thread_max_.size()) < threads) {
     thread_max_.resize(static_cast<std::size_t>(threads));
     thread_times_.resize(static_cast<std::size_t>(threads));
+    drifted_ = std::vector<Signal>(static_cast<std::size_t>(threads));
+    pairs_done_ = std::vector<Signal>(static_cast<std::size_t>(threads));
   }
   pair_split_.resize(threads, chunk_count(pairs_.size()));
-  grain_split_.resize(threads, chunk_count(state_.grains.size(), kGrainChunk));
+  place_split(threads);
   return threads;
+}
+
+std::size_t Engine::grain_block_at(std::size_t pair_block) const {
+  const PairList& P = pairs_;
+  const std::size_t first = pair_block * kChunk;  // in (i, j) order: the block's smallest i
+  if (first >= P.size()) return chunk_count(state_.grains.size(), kGrainChunk);
+  const auto i = static_cast<std::size_t>(P.i[P.by_ij.empty() ? first : static_cast<std::size_t>(P.by_ij[first])]);
+  return (i + kGrainChunk / 2) / kGrainChunk;
+}
+
+WorkSplit::Range Engine::grain_range(int t, int team) const {
+  // Every grain has an owner, with or without pairs.
+  const WorkSplit::Range pairs = pair_split_.range(t, team);
+  return {t == 0 ? 0 : grain_block_at(pairs.begin),
+          t + 1 == team ? chunk_count(state_.grains.size(), kGrainChunk) : grain_block_at(pairs.end)};
+}
+
+void Engine::place_split(int team) {
+  std::vector<std::size_t> key{static_cast<std::size_t>(rebuilds_), static_cast<std::size_t>(team)};
+  for (int t = 0; t < team; ++t) key.push_back(pair_split_.range(t, team).end);
+  if (key == placed_key_) return;
+  placed_key_ = std::move(key);
+  placed_team_ = team;
+  const PairList& P = pairs_;
+  const std::size_t n = state_.grains.size();
+  const auto pair_owner = [&](int entry) {
+    const auto block = static_cast<std::size_t>(entry >> 1) / kChunk;
+    int t = 0;
+    while (t + 1 < team && pair_split_.range(t, team).end <= block) ++t;
+    return t;
+  };
+  const auto grain_owner = [&](std::size_t k) {
+    int t = 0;
+    while (t + 1 < team && grain_range(t, team).end * kGrainChunk <= k) ++t;
+    return t;
+  };
+  // Grains with a pair of another thread (their gather waits for it), and the leading runs.
+  std::vector<char> shared(n, 0);
+  lead_.assign(n, GatherLead{});
+  std::vector<std::vector<int>> leads_of(static_cast<std::size_t>(team));
+  for (std::size_t k = 0; k < n; ++k) {
+    const int b = P.first[k], e = P.first[k + 1], own = grain_owner(k);
+    for (int q = b; q < e; ++q) shared[k] |= pair_owner(P.entry[q]) != own;
+    if (b == e || pair_owner(P.entry[b]) == own) continue;
+    const int u = pair_owner(P.entry[b]);
+    int q = b;
+    while (q < e && pair_owner(P.entry[q]) == u) ++q;
+    lead_[k].count = q - b;
+    leads_of[static_cast<std::size_t>(u)].push_back(static_cast<int>(k));
+  }
+  lead_grain_.clear();
+  plan_.assign(static_cast<std::size_t>(team), ThreadPlan{});
+  for (int t = 0; t < team; ++t) {
+    ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
+    plan.leads.begin = lead_grain_.size();
+    for (const int k : leads_of[static_cast<std::size_t>(t)]) {
+      lead_[static_cast<std::size_t>(k)].slot = static_cast<int>(lead_grain_.size());
+      lead_grain_.push_back(k);
+    }
+    plan.leads.end = lead_grain_.size();
+    // Pair blocks that read only this thread's grains first, the others after them.
+    const WorkSplit::Range blocks = pair_split_.range(t, team), grains = grain_range(t, team);
+    std::vector<std::size_t> later;
+    for (std::size_t c = blocks.begin; c < blocks.end; ++c) {
+      bool foreign = false;
+      for (std::size_t p = c * kChunk; p < std::min(P.size(), (c + 1) * kChunk); ++p)
+        for (const int k : {P.i[p], P.j[p]})
+          if (grain_owner(static_cast<std::size_t>(k)) != t) {
+            foreign = true;
+            plan.foreign_grains.push_back(k);
+          }
+      (foreign ? later : plan.pair_blocks).push_back(c);
+    }
+    plan.own_pair_blocks = plan.pair_blocks.size();
+    plan.pair_blocks.insert(plan.pair_blocks.end(), later.begin(), later.end());
+    std::sort(plan.foreign_grains.begin(), plan.foreign_grains.end());
+    plan.foreign_grains.erase(std::unique(plan.foreign_grains.begin(), plan.foreign_grains.end()), plan.foreign_grains.end());
+    // Grain blocks whose pairs are all this thread's first.
+    later.clear();
+    for (std::size_t c = grains.begin; c < grains.end; ++c) {
+      bool waits = false;
+      for (std::size_t k = c * kGrainChunk; k < std::min(n, (c + 1) * kGrainChunk); ++k) waits |= shared[k] != 0;
+      (waits ? later : plan.grain_blocks).push_back(c);
+    }
+    plan.own_grain_blocks = plan.grain_blocks.size();
+    plan.grain_blocks.insert(plan.grain_blocks.end(), later.begin(), later.end());
+  }
+  lead_sum_.resize(lead_grain_.size());
+}
+
+void Engine::sum_gather_leads(int t) {
+  const auto& r = state_.grains.r;
+  const WorkSplit::Range slots = plan_[static_cast<std::size_t>(t)].leads;
+  for (std::size_t s = slots.begin; s < slots.end; ++s) {
+    const auto k = static_cast<std::size_t>(lead_grain_[s]);
+    PartialSum sum;
+    add_entries(pairs_, pairs_.first[k], pairs_.first[k] + lead_[k].count, r[k], sum.force, sum.torque);
+    lead_sum_[s] = sum;
+  }
 }
 
 void Engine::end_split_step() {
   pair_split_.end_step(kBalanceWindow);
-  grain_split_.end_step(kBalanceWindow);
 }
 
 void Engine::set_thread_shares(const std::vector<double>& shares) {
   prepare_split();
   pair_split_.set_shares(shares);
-  grain_split_.set_shares(shares);
 }
 
 void Engine::set_pair_constants(PairList& P) const {
@@ -279,17 +416,25 @@ void Engine::finish_reductions(double dt) {
 void Engine::compute_forces_and_kick(double dt, double hdt) {
   begin_reductions();
   const int threads = prepare_split();
+  ++epoch_;
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), team = omp_get_num_threads();
-    pair_force_chunks(dt, pair_split_.range(t, team));
-#pragma omp barrier
-    gather_chunks(hdt, grain_split_.range(t, team));
+    if (team != placed_team_) {
+#pragma omp single
+      place_split(team);
+    }
+    const ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
+    drifted_[t].epoch.store(epoch_, std::memory_order_release);
+    pair_force_blocks(dt, plan, t, team);
+    sum_gather_leads(t);
+    pairs_done_[t].epoch.store(epoch_, std::memory_order_release);
+    gather_blocks(hdt, plan, t, team);
   }
   finish_reductions(dt);
 }
 
-void Engine::pair_force_chunks(double dt, WorkSplit::Range blocks) {
+double Engine::pair_force_blocks(double dt, const ThreadPlan& plan, int t, int team) {
   using namespace simd;
   constexpr std::size_t W = kLanes;
   static_assert(kChunk % W == 0 && PairList::kPad % W == 0);
@@ -311,12 +456,31 @@ void Engine::pair_force_chunks(double dt, WorkSplit::Range blocks) {
   double *p_kt = P.kt.data(), *p_touching = P.touching.data(), *p_sliding = P.sliding.data();
   PairList::Result* p_out = P.results.data();
 
-  for (std::size_t c = blocks.begin; c < blocks.end; ++c) {
+  std::size_t next_foreign = 0;
+  bool drifted = false;  // all other threads' grains have moved: their lines are final
+  double waited = 0;
+  for (std::size_t at = 0; at < plan.pair_blocks.size(); ++at) {
+    if (!drifted && at == plan.own_pair_blocks) {
+      waited = wait_for_others(drifted_, t, team);
+      drifted = true;
+    } else if (!drifted && next_foreign < plan.foreign_grains.size()) {
+      drifted = others_reached(drifted_, t, team);
+    }
+    const std::size_t c = plan.pair_blocks[at];
     Pd vir[3][3] = {};
     Pd kn_max = Pd{};
     long created = 0;
     const std::size_t end = std::min(m, (c + 1) * kChunk);
     for (std::size_t p = c * kChunk; p < end; p += W) {
+      // The other threads' grains this thread's pairs read, one per batch once they have moved
+      // (a line fetched before would be taken back by the owner's write): by the blocks that
+      // need them, most are in this core's cache.
+      if (drifted && next_foreign < plan.foreign_grains.size()) {
+        const int k = plan.foreign_grains[next_foreign++];
+        __builtin_prefetch(x + k, 0, 2);
+        __builtin_prefetch(v + k, 0, 2);
+        __builtin_prefetch(w + k, 0, 2);
+      }
       // Lane k is pair p + k; lanes past the end of the list are padding (zero radii).
       int ia[W], ib[W];
       const int* pa = pi + p;
@@ -405,33 +569,37 @@ void Engine::pair_force_chunks(double dt, WorkSplit::Range blocks) {
     chunk_max_[c] = kmax;
     chunk_created_[c] = created;
   }
+  return waited;
 }
 
-void Engine::gather_chunks(double hdt, WorkSplit::Range blocks) {
+double Engine::gather_blocks(double hdt, const ThreadPlan& plan, int t, int team) {
   auto& g = state_.grains;
   const PairList& P = pairs_;
   const std::size_t n = g.size();
-  for (std::size_t c = blocks.begin; c < blocks.end; ++c) {
+  double waited = 0;
+  Ahead ahead;
+  for (std::size_t at = 0; at < plan.grain_blocks.size(); ++at) {
+    if (at == plan.own_grain_blocks) waited = wait_for_others(pairs_done_, t, team);
+    const std::size_t c = plan.grain_blocks[at];
     Mat3 kinetic = Mat3::Zero();
     for (std::size_t k = c * kGrainChunk; k < std::min(n, (c + 1) * kGrainChunk); ++k) {
-      Vec3 F = Vec3::Zero(), T = Vec3::Zero();
-      const double rk = g.r[k];
-      for (int e = P.first[k]; e < P.first[k + 1]; ++e) {
-        const int p = P.entry[e] >> 1;
-        const PairList::Result& o = P.results[p];
-        const Vec3 f = o.force();
-        if (P.entry[e] & 1) F += f;
-        else F -= f;
-        T -= (rk - 0.5 * o.h) * o.torque_axis();  // torque -(R - h/2) n x ft
-      }
+      const GatherLead lead = lead_[k];
+      PartialSum sum = lead.count ? lead_sum_[static_cast<std::size_t>(lead.slot)] : PartialSum{};
+      Vec3 &F = sum.force, &T = sum.torque;
+      add_entries(P, P.first[k] + lead.count, P.first[k + 1], g.r[k], F, T);
       force_[k] = F;
       torque_[k] = T;
       g.v[k] += hdt * inv_mass_[k] * F;
       g.w[k] += hdt * inv_inertia_[k] * T;
       kinetic.noalias() += mass_[k] * g.v[k] * g.v[k].transpose();
+      ahead.displacement2 = std::max(ahead.displacement2, displacement_[k].squaredNorm());
+      ahead.velocity2 = std::max(ahead.velocity2, g.v[k].squaredNorm());
+      ahead.acceleration2 = std::max(ahead.acceleration2, (inv_mass_[k] * F).squaredNorm());
     }
     chunk_kinetic_[c] = kinetic;
   }
+  thread_max_[t] = ahead;
+  return waited;
 }
 
 double Engine::kinetic_energy() const {

@@ -13,6 +13,7 @@
 #include "quasigran/md/work_split.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <vector>
 
@@ -120,13 +121,28 @@ class Engine {
   // Pair forces after the grains moved by v dt (dt = 0: forces of the current history), then
   // the gather and closing half kick (hdt; 0 for none), in a parallel region of its own.
   void compute_forces_and_kick(double dt, double hdt);
-  // Called by each thread of a parallel region on its own blocks (step() runs one region).
-  // Pair forces over fixed blocks of pairs, with per-block sums of the virial:
-  void pair_force_chunks(double dt, WorkSplit::Range blocks);
-  // Each grain's pair forces summed, the closing half kick, per-block kinetic stress:
-  void gather_chunks(double hdt, WorkSplit::Range blocks);
+  // Called by each thread t of a parallel region on the blocks of its plan, those that need
+  // nothing of another thread first; both return the seconds spent waiting for the others.
+  struct ThreadPlan;
+  // Pair forces over fixed blocks of pairs, with per-block sums of the virial; waits for the
+  // other threads' drifts before the blocks that read their grains.
+  double pair_force_blocks(double dt, const ThreadPlan& plan, int t, int team);
+  // Each grain's pair forces summed, the closing half kick, per-block kinetic stress, and what
+  // the next step's list check needs; waits for the other threads' pairs before the grains that
+  // have some.
+  double gather_blocks(double hdt, const ThreadPlan& plan, int t, int team);
   // Sizes the work splits for the current thread count and list (serial); returns the threads.
   int prepare_split();
+  // Each thread's plan for the current split and list (serial; nothing when they are unchanged).
+  void place_split(int team);
+  // Thread t's grain blocks: those whose pairs (as i) its pair blocks hold, to a grain block.
+  WorkSplit::Range grain_range(int t, int team) const;
+  std::size_t grain_block_at(std::size_t pair_block) const;
+  // Thread t's sums of the gather's leading entries (GatherLead), after its pairs.
+  void sum_gather_leads(int t);
+  struct Signal;
+  bool others_reached(const std::vector<Signal>& signal, int t, int team) const;  // this step's epoch
+  double wait_for_others(const std::vector<Signal>& signal, int t, int team) const;
   void end_split_step();
   // Size the per-block sums (one thread, before the loops) and add them in block order (after).
   void begin_reductions();
@@ -157,11 +173,46 @@ class Engine {
   std::vector<Mat3> chunk_virial_, chunk_kinetic_;
   std::vector<double> chunk_max_;
   std::vector<long> chunk_created_;
-  WorkSplit pair_split_, grain_split_;
-  struct alignas(64) PaddedMax {
-    double value = 0;
+  WorkSplit pair_split_;
+  // A grain's gather entries are in pair order, so those whose pairs another thread computes
+  // may come first, as one run (that thread's contiguous pair range). That thread sums them
+  // right after its pairs, in the gather's order, and the grain's owner goes on from the sum:
+  // the same additions in the same order, so bitwise the same forces, but the pair results stay
+  // in the cache of the core that wrote them and one 48-byte sum per grain crosses instead of a
+  // 64-byte record per pair (in the 2-thread benchmark 1073 pairs join ~460 grains of the other
+  // thread: docs/benchmarks.md).
+  struct GatherLead {
+    int count = 0;  // leading entries summed by another thread
+    int slot = 0;   // where that sum is
   };
-  std::vector<PaddedMax> thread_max_;  // each thread's largest displacement of the step
+  struct PartialSum {
+    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
+  };
+  std::vector<GatherLead> lead_;        // per grain
+  std::vector<int> lead_grain_;         // per slot (thread t's slots: plan_[t].leads)
+  std::vector<PartialSum> lead_sum_;    // per slot
+  struct ThreadPlan {
+    std::vector<std::size_t> pair_blocks;  // the first own_pair_blocks read only its own grains
+    std::size_t own_pair_blocks = 0;
+    std::vector<int> foreign_grains;       // the other threads' grains its pairs read
+    std::vector<std::size_t> grain_blocks; // the first own_grain_blocks have no other thread's pair
+    std::size_t own_grain_blocks = 0;
+    WorkSplit::Range leads;                // its slots of lead_sum_
+  };
+  std::vector<ThreadPlan> plan_;
+  std::vector<std::size_t> placed_key_;  // the split and list plan_ was placed for
+  int placed_team_ = 0;
+  // Step counters each thread raises after its drift and after its pairs (one line each).
+  struct alignas(64) Signal {
+    std::atomic<long> epoch{0};
+  };
+  std::vector<Signal> drifted_, pairs_done_;
+  long epoch_ = 0;
+  // What each thread's gather saw: the largest |displacement since the build|^2, |v|^2, |F/m|^2.
+  struct alignas(64) Ahead {
+    double displacement2 = 0, velocity2 = 0, acceleration2 = 0;
+  };
+  std::vector<Ahead> thread_max_;
   std::vector<ThreadTimes> thread_times_;
   long contacts_created_ = 0;
   long steps_ = 0, rebuilds_ = 0;
