@@ -11,7 +11,9 @@
 #                                       unbound (the OS places them).
 # The speed-up is taken against the FASTER of the two 1-thread runs of the round (the
 # conservative ratio), and "ceiling" = (r0 + r1) / max(r0, r1) is what perfect balancing with no
-# overhead could reach on the two vCPUs as they were in that round.
+# overhead could reach on the two vCPUs as they were in that round. The last line takes the best
+# 1-thread and the best 2-thread rate over all rounds (the usual best-of-N against a host's
+# interference; the medians keep it).
 # Usage: bench/thread_scaling.sh [ROUNDS [BINDIR]]   (BINDIR default build/bin, after cmake --build
 # build; another build's bin/ to compare engines on the same machine state)
 set -euo pipefail
@@ -36,7 +38,9 @@ done | awk '
   { best = $4 > $5 ? $4 : $5
     printf "round %d: core_probe fma %.2f stream %.2f round trip %.0f ns | 1 thread vCPU0 %.3e vCPU1 %.3e (ceiling %.2f) | 2 threads bound %.3e: %.2f, unbound %.3e: %.2f\n",
            $1, $2, $3, $8, $4, $5, ($4 + $5) / best, $6, $6 / best, $7, $7 / best
-    fma[NR] = $2; st[NR] = $3; ceil[NR] = ($4 + $5) / best; sb[NR] = $6 / best; sf[NR] = $7 / best; one[NR] = best; two[NR] = $6 }
+    fma[NR] = $2; st[NR] = $3; ceil[NR] = ($4 + $5) / best; sb[NR] = $6 / best; sf[NR] = $7 / best; one[NR] = best; two[NR] = $6
+    if (best > top1) top1 = best; if ($6 > top2) top2 = $6; if ($7 > top2) top2 = $7 }
   END { n = NR
         printf "medians over %d rounds: core_probe fma %.2f stream %.2f; faster 1-thread %.3e; 2 threads bound %.3e; ceiling %.2f; speed-up bound %.2f, unbound %.2f\n",
-               n, median(fma, n), median(st, n), median(one, n), median(two, n), median(ceil, n), median(sb, n), median(sf, n) }'
+               n, median(fma, n), median(st, n), median(one, n), median(two, n), median(ceil, n), median(sb, n), median(sf, n)
+        printf "best of the %d rounds (what the code does when the host lets it): 1 thread %.3e, 2 threads %.3e, speed-up %.2f\n", n, top1, top2, top2 / top1 }'

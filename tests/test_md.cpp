@@ -226,7 +226,9 @@ TEST(Engine, VerletListCompleteUnderCellDeformation) {
 
 // Runs a dense packing for a few hundred steps with the given thread count, the threads' work
 // split starting from `shares` (empty: equal).
-State short_run(int threads, const State& start, const std::vector<double>& shares = {}) {
+// 400 steps at 150 kPa from the shipped packing, by run() (with more than one thread, one
+// parallel region for all of them) or by step() calls (a region each).
+State short_run(int threads, const State& start, const std::vector<double>& shares = {}, bool stepwise = false) {
   omp_set_num_threads(threads);
   State s = start;
   for (auto& a : s.control.axis) a = {AxisMode::Stress, 150e3};
@@ -235,20 +237,42 @@ State short_run(int threads, const State& start, const std::vector<double>& shar
     e.set_thread_shares(shares);
     EXPECT_NEAR(e.pair_split().shares()[0], shares[0] / std::accumulate(shares.begin(), shares.end(), 0.0), 1e-12);
   }
-  e.run(400);
+  if (stepwise) {
+    for (int k = 0; k < 400; ++k) e.step();
+  } else {
+    e.run(400);
+  }
+  EXPECT_GT(e.rebuilds(), 0) << "the run should rebuild its list at least once (a serial part between steps)";
   e.write_back();
   omp_set_num_threads(2);
   return s;
 }
 
 TEST(Engine, BitwiseIdenticalForAnyThreadCount) {
-  const State start = shipped();
+  // The shipped packing, stirred: each grain given a velocity that carries it ~0.3 mean
+  // diameters in 400 steps (fixed pseudo-random directions), so that the list is rebuilt.
+  State start = shipped();
+  {
+    State probe = start;
+    for (auto& a : probe.control.axis) a = {AxisMode::Stress, 150e3};
+    const double dt = md::Engine(probe).dt();
+    const double d = 2 * start.grains.r[0], speed = 0.3 * d / (400 * dt);
+    std::uint64_t seed = 12345;
+    const auto next = [&] {  // xorshift64: the same numbers on every platform
+      seed ^= seed << 13;
+      seed ^= seed >> 7;
+      seed ^= seed << 17;
+      return static_cast<double>(seed >> 11) / 9007199254740992.0 - 0.5;
+    };
+    for (auto& v : start.grains.v) v = speed * Vec3(next(), next(), next()).normalized();
+  }
   const State one = short_run(1, start), again = short_run(1, start), two = short_run(2, start),
               three = short_run(3, start);
   // Lopsided splits (the balancer moves them from there, by the threads' timings): who computes
   // a block must not change what it computes.
   const State skewed2 = short_run(2, start, {0.9, 0.1}), skewed3 = short_run(3, start, {1, 1, 8});
-  for (const State* other : {&again, &two, &three, &skewed2, &skewed3}) {
+  const State two_stepwise = short_run(2, start, {}, true);
+  for (const State* other : {&again, &two, &three, &skewed2, &skewed3, &two_stepwise}) {
     ASSERT_EQ(one.contacts.size(), other->contacts.size());
     for (std::size_t k = 0; k < one.grains.size(); ++k) {
       ASSERT_EQ(one.grains.x[k], other->grains.x[k]);

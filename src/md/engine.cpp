@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -27,6 +28,21 @@ std::size_t chunk_count(std::size_t n, std::size_t chunk = kChunk) { return (n +
 
 // Seconds on a monotonic clock (omp_get_wtime: a vDSO call, ~20 ns).
 double now() { return omp_get_wtime(); }
+
+// Until a counter another thread raises reaches `target`: spin (the others are usually
+// microseconds away), then yield, since with more threads than cores the thread waited for may
+// need this one's core to get there.
+void spin_until(const std::atomic<long>& counter, long target) {
+  for (long spins = 0; counter.load(std::memory_order_acquire) < target; ++spins) {
+    if (spins > 4000) {
+      std::this_thread::yield();
+    } else {
+#if defined(__x86_64__)
+      _mm_pause();
+#endif
+    }
+  }
+}
 
 // Gather entries [b, e) of a grain of radius rk added to F and T, in entry order. The only
 // place these sums are written, so that a sum continued by another thread (Engine::lead_) is
@@ -175,72 +191,117 @@ void Engine::rebuild() {
   ++rebuilds_;
 }
 
-void Engine::step() {
-  auto& g = state_.grains;
-  const double dt = dt_, hdt = 0.5 * dt_;
+Engine::StepSetup Engine::begin_step(int threads) {
+  StepSetup s;
+  s.dt = dt_;
+  s.hdt = 0.5 * dt_;
   update_strain_rate();
-  const Vec3 stretch = Vec3::Ones() - dt * eps_dot_;
-  state_.cell.L = state_.cell.L.cwiseProduct(stretch);
-  int threads = prepare_split();
+  s.stretch = Vec3::Ones() - s.dt * eps_dot_;
+  state_.cell.L = state_.cell.L.cwiseProduct(s.stretch);
+  s.threads = prepare_split(threads);
   // A bound on the largest displacement since the list was built, this step's drift included,
   // from what the last gather saw (|d + dt (v + dt/2 F/m)| <= |d| + dt |v| + dt^2/2 |F/m|): the
   // list is rebuilt here, serially, and the threads then need no barrier to agree on it.
   double d2 = 0, v2 = 0, a2 = 0;
-  for (int t = 0; t < threads; ++t) {
+  for (int t = 0; t < s.threads; ++t) {
     d2 = std::max(d2, thread_max_[t].displacement2);
     v2 = std::max(v2, thread_max_[t].velocity2);
     a2 = std::max(a2, thread_max_[t].acceleration2);
   }
-  if (needs_rebuild(std::sqrt(d2) + dt * std::sqrt(v2) + hdt * dt * std::sqrt(a2))) {
+  if (needs_rebuild(std::sqrt(d2) + s.dt * std::sqrt(v2) + s.hdt * s.dt * std::sqrt(a2))) {
     rebuild();
     begin_reductions();
-    threads = prepare_split();
+    s.threads = prepare_split(threads);
   }
   ++epoch_;
-  // One parallel region per step: half kick and drift, pair forces, gather and half kick. Each
-  // thread works on its own contiguous blocks (WorkSplit) and, within them, first on those that
-  // need nothing of another thread; it waits for the others' drifts (pair forces) or pairs
-  // (gather) only before the blocks that do, usually long after the others have got there.
+  return s;
+}
+
+void Engine::end_step(const StepSetup& s) {
+  end_split_step();
+  finish_reductions(s.dt);
+  state_.time += s.dt;
+  ++steps_;
+}
+
+void Engine::step() {
+  const StepSetup s = begin_step(std::max(omp_get_max_threads(), 1));
+#pragma omp parallel num_threads(s.threads)
+  step_body(s, omp_get_thread_num(), omp_get_num_threads());
+  end_step(s);
+}
+
+void Engine::run(long steps) {
+  const int threads = std::max(omp_get_max_threads(), 1);
+  if (threads == 1 || steps < 2) {
+    for (long k = 0; k < steps; ++k) step();
+    return;
+  }
+  // One parallel region for all the steps: thread 0 does the serial part between two steps
+  // (the control, the cell, the split, a list rebuild) while the others wait on a step counter.
+  // The same functions in the same order as step(), so bitwise the same trajectory; what it saves
+  // is the runtime's fork and join, ~3.5 us a step on the benchmark VM against ~0.2 us for the
+  // counters (docs/benchmarks.md), in a ~150 us step.
+  StepSetup s = begin_step(threads);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), team = omp_get_num_threads();
-    if (team != placed_team_) {
-#pragma omp single
-      place_split(team);  // (only when the runtime gives fewer threads than asked)
+    for (long k = 0; k < steps; ++k) {
+      const long epoch = epoch_;  // (written by thread 0 only while the others wait below)
+      step_body(s, t, team);
+      finished_[t].epoch.store(epoch, std::memory_order_release);
+      if (t == 0) {
+        wait_for_others(finished_, 0, team);
+        end_step(s);
+        if (k + 1 < steps) s = begin_step(team);
+        started_.epoch.store(epoch + 1, std::memory_order_release);
+      } else if (k + 1 < steps) {
+        spin_until(started_.epoch, epoch + 1);
+      }
     }
-    const ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
-    const double t0 = now();
-    const auto mine = grain_range(t, team);
-    const std::size_t n = g.size();
-    for (std::size_t k = mine.begin * kGrainChunk; k < std::min(n, mine.end * kGrainChunk); ++k) {
-      g.v[k] += hdt * inv_mass_[k] * force_[k];
-      g.w[k] += hdt * inv_inertia_[k] * torque_[k];
-      const Vec3 du = dt * g.v[k];
-      displacement_[k] += du;
-      g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
-    }
-    drifted_[t].epoch.store(epoch_, std::memory_order_release);
-    const double t1 = now();
-    const double waited_pairs = pair_force_blocks(dt, plan, t, team);
-    sum_gather_leads(t);
-    pairs_done_[t].epoch.store(epoch_, std::memory_order_release);
-    const double t2 = now();
-    const double waited_gather = gather_blocks(hdt, plan, t, team);
-    const double t3 = now();
-    // The split balances whole steps, not the pair phase alone: nothing in a step waits for all
-    // threads but its end, and the thread with the boundary's grains pays for them in its drift
-    // and gather (the other cores' copies of their lines).
-    pair_split_.record(t, (t3 - t0) - waited_pairs - waited_gather);
-    ThreadTimes& clock = thread_times_[t];
-    clock.drift += t1 - t0;
-    clock.pairs += t2 - t1 - waited_pairs;
-    clock.gather += t3 - t2 - waited_gather;
-    clock.waiting += waited_pairs + waited_gather;
   }
-  end_split_step();
-  finish_reductions(dt);
-  state_.time += dt;
-  ++steps_;
+}
+
+void Engine::step_body(const StepSetup& s, int t, int team) {
+  // Half kick and drift, pair forces, gather and half kick. Each thread works on its own
+  // contiguous blocks (WorkSplit) and, within them, first on those that need nothing of another
+  // thread; it waits for the others' drifts (pair forces) or pairs (gather) only before the
+  // blocks that do, usually long after the others have got there.
+  if (team != placed_team_) {
+#pragma omp single
+    place_split(team);  // (only when the runtime gives fewer threads than asked)
+  }
+  auto& g = state_.grains;
+  const double dt = s.dt, hdt = s.hdt;
+  const Vec3 stretch = s.stretch;
+  const ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
+  const double t0 = now();
+  const auto mine = grain_range(t, team);
+  const std::size_t n = g.size();
+  for (std::size_t k = mine.begin * kGrainChunk; k < std::min(n, mine.end * kGrainChunk); ++k) {
+    g.v[k] += hdt * inv_mass_[k] * force_[k];
+    g.w[k] += hdt * inv_inertia_[k] * torque_[k];
+    const Vec3 du = dt * g.v[k];
+    displacement_[k] += du;
+    g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
+  }
+  drifted_[t].epoch.store(epoch_, std::memory_order_release);
+  const double t1 = now();
+  const double waited_pairs = pair_force_blocks(dt, plan, t, team);
+  sum_gather_leads(t);
+  pairs_done_[t].epoch.store(epoch_, std::memory_order_release);
+  const double t2 = now();
+  const double waited_gather = gather_blocks(hdt, plan, t, team);
+  const double t3 = now();
+  // The split balances whole steps, not the pair phase alone: nothing in a step waits for all
+  // threads but its end, and the thread with the boundary's grains pays for them in its drift
+  // and gather (the other cores' copies of their lines).
+  pair_split_.record(t, (t3 - t0) - waited_pairs - waited_gather);
+  ThreadTimes& clock = thread_times_[t];
+  clock.drift += t1 - t0;
+  clock.pairs += t2 - t1 - waited_pairs;
+  clock.gather += t3 - t2 - waited_gather;
+  clock.waiting += waited_pairs + waited_gather;
 }
 
 bool Engine::others_reached(const std::vector<Signal>& signal, int t, int team) const {
@@ -251,21 +312,18 @@ bool Engine::others_reached(const std::vector<Signal>& signal, int t, int team) 
 
 double Engine::wait_for_others(const std::vector<Signal>& signal, int t, int team) const {
   const double start = now();
-  while (!others_reached(signal, t, team)) {
-#if defined(__x86_64__)
-    _mm_pause();
-#endif
-  }
+  for (int u = 0; u < team; ++u)
+    if (u != t) spin_until(signal[u].epoch, epoch_);
   return now() - start;
 }
 
-int Engine::prepare_split() {
-  const int threads = std::max(omp_get_max_threads(), 1);
+int Engine::prepare_split(int threads) {
   if (static_cast<int>(thread_max_.size()) < threads) {
     thread_max_.resize(static_cast<std::size_t>(threads));
     thread_times_.resize(static_cast<std::size_t>(threads));
     drifted_ = std::vector<Signal>(static_cast<std::size_t>(threads));
     pairs_done_ = std::vector<Signal>(static_cast<std::size_t>(threads));
+    finished_ = std::vector<Signal>(static_cast<std::size_t>(threads));
   }
   pair_split_.resize(threads, chunk_count(pairs_.size()));
   place_split(threads);
@@ -376,7 +434,7 @@ void Engine::end_split_step() {
 }
 
 void Engine::set_thread_shares(const std::vector<double>& shares) {
-  prepare_split();
+  prepare_split(std::max(omp_get_max_threads(), 1));
   pair_split_.set_shares(shares);
 }
 
@@ -415,7 +473,7 @@ void Engine::finish_reductions(double dt) {
 
 void Engine::compute_forces_and_kick(double dt, double hdt) {
   begin_reductions();
-  const int threads = prepare_split();
+  const int threads = prepare_split(std::max(omp_get_max_threads(), 1));
   ++epoch_;
 #pragma omp parallel num_threads(threads)
   {

@@ -56,9 +56,9 @@ class Engine {
   explicit Engine(State& state, Settings settings = {});
 
   void step();
-  void run(long steps) {
-    for (long s = 0; s < steps; ++s) step();
-  }
+  // `steps` steps, bitwise the same as as many step() calls (with more than one thread, in one
+  // parallel region).
+  void run(long steps);
 
   // Sets a new control (targets or strain rates) and the pressure scale that goes with it.
   void set_control(const Control& control);
@@ -131,8 +131,18 @@ class Engine {
   // the next step's list check needs; waits for the other threads' pairs before the grains that
   // have some.
   double gather_blocks(double hdt, const ThreadPlan& plan, int t, int team);
-  // Sizes the work splits for the current thread count and list (serial); returns the threads.
-  int prepare_split();
+  // The serial parts of a step, before and after its parallel body: the control and the cell,
+  // the split and a list rebuild; the reductions.
+  struct StepSetup {
+    double dt = 0, hdt = 0;
+    Vec3 stretch = Vec3::Ones();
+    int threads = 1;
+  };
+  StepSetup begin_step(int threads);
+  void step_body(const StepSetup& s, int t, int team);
+  void end_step(const StepSetup& s);
+  // Sizes the work splits for `threads` threads and the current list (serial); returns them.
+  int prepare_split(int threads);
   // Each thread's plan for the current split and list (serial; nothing when they are unchanged).
   void place_split(int team);
   // Thread t's grain blocks: those whose pairs (as i) its pair blocks hold, to a grain block.
@@ -206,7 +216,8 @@ class Engine {
   struct alignas(64) Signal {
     std::atomic<long> epoch{0};
   };
-  std::vector<Signal> drifted_, pairs_done_;
+  std::vector<Signal> drifted_, pairs_done_, finished_;
+  Signal started_;  // run(): the step thread 0 has set up
   long epoch_ = 0;
   // What each thread's gather saw: the largest |displacement since the build|^2, |v|^2, |F/m|^2.
   struct alignas(64) Ahead {
