@@ -9,6 +9,9 @@
 // - "roundtrip_ns": two threads bounce one cache line (an atomic counter) back and forth; the time
 //   of one round trip is what a line written by one core and read by the other costs at the
 //   least. The MD step passes the grains and pairs at the threads' boundary that way, every step.
+// - "fork_join_us": an empty 2-thread parallel region, opened and closed (what a parallel region
+//   per MD step costs); "counter_barrier_us": the two threads of one region meeting at a pair of
+//   step counters (what md::Engine::run pays per step instead).
 // Usage: core_probe   (prints one JSON line)
 #include <omp.h>
 
@@ -81,13 +84,47 @@ double roundtrip_ns() {
   return seconds / static_cast<double>(rounds) * 1e9;
 }
 
+double fork_join_us() {
+  const int rounds = 20000;
+  static volatile int sink = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < rounds; ++k) {
+#pragma omp parallel num_threads(2)
+    if (omp_get_thread_num() == 1) sink = k;
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / rounds * 1e6;
+}
+
+double counter_barrier_us() {
+  struct alignas(64) Counter {
+    std::atomic<long> value{0};
+  };
+  static Counter reached[2];
+  reached[0].value = reached[1].value = 0;
+  const long rounds = 20000;
+  double seconds = 0;
+#pragma omp parallel num_threads(2)
+  {
+    const int t = omp_get_thread_num();
+#pragma omp barrier
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long k = 1; k <= rounds; ++k) {
+      reached[t].value.store(k, std::memory_order_release);
+      while (reached[1 - t].value.load(std::memory_order_acquire) < k) {
+      }
+    }
+    if (t == 0) seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return seconds / static_cast<double>(rounds) * 1e6;
+}
+
 }  // namespace
 
 int main() {
   const double f1 = fma_seconds(1), f2 = fma_seconds(2);
   const double s1 = stream_seconds(1), s2 = stream_seconds(2);
   std::printf("{\"fma_1\": %.4f, \"fma_2\": %.4f, \"speedup\": %.3f, \"stream_1\": %.4f, \"stream_2\": %.4f, "
-              "\"stream_speedup\": %.3f, \"roundtrip_ns\": %.1f}\n", f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2,
-              roundtrip_ns());
+              "\"stream_speedup\": %.3f, \"roundtrip_ns\": %.1f, \"fork_join_us\": %.2f, \"counter_barrier_us\": %.2f}\n",
+              f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2, roundtrip_ns(), fork_join_us(), counter_barrier_us());
   return 0;
 }

@@ -10,7 +10,8 @@
 // same trajectory, and the 1- and 2-thread runs to agree bitwise. --only-threads T times only a
 // T-thread run (for quick A/B comparisons; the JSON line then has no speed-up), with the work
 // split the threads ended with (pair_shares) and each thread's seconds in the step's phases
-// (drift, pair forces, gather, barriers: where a 2-thread step loses time).
+// (drift, pair forces, gather, waiting for the other threads, serial part between steps: where a
+// 2-thread step loses time).
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/lammps.hpp"
 #include "quasigran/io/state_io.hpp"
@@ -119,9 +120,9 @@ double throughput(const State& start, int threads, long steps, double dt) {
   g_rebuilds = e.rebuilds() - rebuilds_before;
   g_phases.clear();
   for (const auto& t : e.thread_times()) {
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f, %.4f, %.4f]", g_phases.empty() ? "" : ", ", t.drift, t.pairs,
-                  t.gather, t.waiting);
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f, %.4f, %.4f, %.4f]", g_phases.empty() ? "" : ", ", t.drift, t.pairs,
+                  t.gather, t.waiting, t.serial);
     g_phases += buf;
   }
   g_shares.clear();
@@ -157,6 +158,7 @@ int main(int argc, char** argv) {
     if (cache.empty()) cache = "bench-packing-" + std::to_string(n) + ".state";
     State s = make_packing(n, cache);
     agitate(s);
+    md::number_grains_by_position(s);  // (the compressed packing's order is only roughly spatial)
     // The step the engine would choose for this packing (stress scale 100 kPa).
     State probe = s;
     for (auto& a : probe.control.axis) a = {AxisMode::Stress, 100e3};
@@ -174,7 +176,7 @@ int main(int argc, char** argv) {
       // per CPU second: on a busy machine a 1-thread run's CPU time is steadier than its wall time
       std::printf("{\"grains\": %zu, \"steps\": %ld, \"threads\": %d, \"particle_steps_per_s\": %.4g, "
                   "\"particle_steps_per_cpu_s\": %.4g, \"pressure_after_run\": %.17g, \"checksum\": \"%016llx\", "
-                  "\"pair_shares\": [%s], \"list_rebuilds\": %ld, \"wall_s\": %.4f, \"thread_seconds_drift_pairs_gather_barriers\": [%s]}\n",
+                  "\"pair_shares\": [%s], \"list_rebuilds\": %ld, \"wall_s\": %.4f, \"thread_seconds_drift_pairs_gather_waiting_serial\": [%s]}\n",
                   s.grains.size(), steps, only_threads, rate,
                   static_cast<double>(steps) * static_cast<double>(s.grains.size()) / g_cpu_seconds, g_final_pressure,
                   static_cast<unsigned long long>(g_checksum), g_shares.c_str(), g_rebuilds, g_wall_seconds, g_phases.c_str());

@@ -6,9 +6,6 @@
 #include <cmath>
 #include <thread>
 
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
 
 #include <omp.h>
 
@@ -31,17 +28,13 @@ double now() { return omp_get_wtime(); }
 
 // Until a counter another thread raises reaches `target`: spin (the others are usually
 // microseconds away), then yield, since with more threads than cores the thread waited for may
-// need this one's core to get there.
+// need this one's core to get there. The spin has no PAUSE: a hypervisor's pause-loop exiting
+// can take a vCPU that runs PAUSE in a loop off its core, and on the benchmark VM, at a time the
+// host was busy, runs with PAUSE here reached 1.37-1.61e7 particle-steps/s and runs without
+// 1.68-1.78e7 (3 alternating pairs; docs/benchmarks.md).
 void spin_until(const std::atomic<long>& counter, long target) {
-  for (long spins = 0; counter.load(std::memory_order_acquire) < target; ++spins) {
-    if (spins > 4000) {
-      std::this_thread::yield();
-    } else {
-#if defined(__x86_64__)
-      _mm_pause();
-#endif
-    }
-  }
+  for (long spins = 0; counter.load(std::memory_order_acquire) < target; ++spins)
+    if (spins > 4000) std::this_thread::yield();
 }
 
 // Gather entries [b, e) of a grain of radius rk added to F and T, in entry order. The only
@@ -251,12 +244,16 @@ void Engine::run(long steps) {
       step_body(s, t, team);
       finished_[t].epoch.store(epoch, std::memory_order_release);
       if (t == 0) {
-        wait_for_others(finished_, 0, team);
+        thread_times_[0].waiting += wait_for_others(finished_, 0, team);
+        const double t0 = now();
         end_step(s);
         if (k + 1 < steps) s = begin_step(team);
         started_.epoch.store(epoch + 1, std::memory_order_release);
+        thread_times_[0].serial += now() - t0;
       } else if (k + 1 < steps) {
+        const double t0 = now();
         spin_until(started_.epoch, epoch + 1);
+        thread_times_[static_cast<std::size_t>(t)].waiting += now() - t0;
       }
     }
   }

@@ -108,11 +108,13 @@ class Engine {
   void set_thread_shares(const std::vector<double>& shares);
   const WorkSplit& pair_split() const { return pair_split_; }
 
-  // Seconds each thread of step() spent in each phase since the engine started (or the last
-  // reset): opening kick and drift, pair forces, gather and closing kick, and at the two
-  // barriers (with the list rebuilds). Where a 2-thread step loses time (bench/md_throughput).
+  // Seconds each thread spent in each phase of the steps since the engine started (or the last
+  // reset): opening kick and drift, pair forces, gather and closing kick, waiting for the other
+  // threads (within a step, and in run() between steps), and in run() the serial part between
+  // two steps (thread 0: control, split, list rebuilds). Where a 2-thread step loses time
+  // (bench/md_throughput).
   struct alignas(64) ThreadTimes {
-    double drift = 0, pairs = 0, gather = 0, waiting = 0;
+    double drift = 0, pairs = 0, gather = 0, waiting = 0, serial = 0;
   };
   const std::vector<ThreadTimes>& thread_times() const { return thread_times_; }
   void reset_thread_times() { std::fill(thread_times_.begin(), thread_times_.end(), ThreadTimes{}); }
