@@ -158,7 +158,6 @@ int main(int argc, char** argv) {
     if (cache.empty()) cache = "bench-packing-" + std::to_string(n) + ".state";
     State s = make_packing(n, cache);
     agitate(s);
-    md::number_grains_by_position(s);  // (the compressed packing's order is only roughly spatial)
     // The step the engine would choose for this packing (stress scale 100 kPa).
     State probe = s;
     for (auto& a : probe.control.axis) a = {AxisMode::Stress, 100e3};

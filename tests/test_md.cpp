@@ -9,7 +9,6 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
-#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <set>
@@ -290,52 +289,6 @@ TEST(Engine, RejectsCellTooSmallAndEmptyState) {
   md::Settings set;
   set.dt = 1e-8;
   EXPECT_THROW(md::Engine(s, set), Error);
-}
-
-}  // namespace
-
-namespace {
-
-// Renumbering in slab order moves grains and contacts together: the same packing.
-TEST(NumberGrainsByPosition, SamePackingInSlabOrder) {
-  const State before = shipped();
-  State after = before;
-  md::number_grains_by_position(after);
-  ASSERT_EQ(after.grains.size(), before.grains.size());
-  ASSERT_EQ(after.contacts.size(), before.contacts.size());
-  // Slab order: the z bin never decreases along the new numbering.
-  const double d = 2 * before.grains.r[0];
-  const int bins_z = static_cast<int>(before.cell.L.z() / d);
-  int last = -1;
-  for (const Vec3& x : after.grains.x) {
-    const int b = std::min(bins_z - 1, static_cast<int>(after.cell.wrap(x).z() / before.cell.L.z() * bins_z));
-    EXPECT_GE(b, last);
-    last = b;
-  }
-  // Every grain kept, and every contact between the same two grains with the same force on the
-  // same grain (a swapped pair flips ft, the force being the one i exerts on j).
-  std::vector<int> renamed(before.grains.size(), -1);
-  for (std::size_t k = 0; k < before.grains.size(); ++k)
-    for (std::size_t q = 0; q < after.grains.size(); ++q)
-      if (after.grains.x[q] == before.grains.x[k]) renamed[k] = static_cast<int>(q);
-  for (std::size_t k = 0; k < before.grains.size(); ++k) {
-    ASSERT_GE(renamed[k], 0);
-    EXPECT_EQ(after.grains.r[static_cast<std::size_t>(renamed[k])], before.grains.r[k]);
-  }
-  for (const Contact& c : before.contacts) {
-    const int a = renamed[static_cast<std::size_t>(c.i)], b = renamed[static_cast<std::size_t>(c.j)];
-    const auto it = std::find_if(after.contacts.begin(), after.contacts.end(), [&](const Contact& o) {
-      return o.i == std::min(a, b) && o.j == std::max(a, b);
-    });
-    ASSERT_NE(it, after.contacts.end());
-    EXPECT_EQ(it->fn, c.fn);
-    EXPECT_EQ(it->ft, a < b ? c.ft : Vec3(-c.ft));
-  }
-  EXPECT_LT((contact_stress(after) - contact_stress(before)).norm(), 1e-12 * contact_stress(before).norm());
-  // Already in slab order: nothing moves.
-  State again = after;
-  md::number_grains_by_position(again);
-  for (std::size_t k = 0; k < after.grains.size(); ++k) ASSERT_EQ(again.grains.x[k], after.grains.x[k]);
 }
 
 }  // namespace

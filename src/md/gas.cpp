@@ -1,10 +1,7 @@
 #include "quasigran/md/gas.hpp"
 
-#include <algorithm>
-#include <array>
-#include <cmath>
 #include <numbers>
-#include <numeric>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -63,49 +60,6 @@ State random_gas(std::size_t n, double solid_fraction, std::uint64_t seed, doubl
     for (int k : bin) sorted.add(s.grains.x[k], s.grains.r[k]);
   s.grains = std::move(sorted);
   return s;
-}
-
-void number_grains_by_position(State& s) {
-  auto& g = s.grains;
-  const std::size_t n = g.size();
-  if (n == 0) return;
-  const double mean_d = 2 * std::accumulate(g.r.begin(), g.r.end(), 0.0) / static_cast<double>(n);
-  std::array<int, 3> bins{};
-  for (int a = 0; a < 3; ++a) bins[a] = std::max(1, static_cast<int>(s.cell.L[a] / mean_d));
-  std::vector<long> key(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec3 x = s.cell.wrap(g.x[k]);
-    long b = 0;
-    for (int a = 2; a >= 0; --a)
-      b = b * bins[a] + std::clamp(static_cast<int>(x[a] / s.cell.L[a] * bins[a]), 0, bins[a] - 1);
-    key[k] = b;
-  }
-  std::vector<int> order(n);  // order[new] = old
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[static_cast<std::size_t>(a)] < key[static_cast<std::size_t>(b)]; });
-  std::vector<int> renamed(n);  // renamed[old] = new
-  Grains sorted;
-  sorted.resize(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const auto old = static_cast<std::size_t>(order[k]);
-    renamed[old] = static_cast<int>(k);
-    sorted.x[k] = g.x[old];
-    sorted.r[k] = g.r[old];
-    sorted.v[k] = g.v[old];
-    sorted.w[k] = g.w[old];
-  }
-  g = std::move(sorted);
-  // A contact's force is the one i exerts on j, along n from i to j: swapping the two flips
-  // the tangential force's sign (the normal force and the deflection are symmetric).
-  for (auto& c : s.contacts) {
-    c.i = renamed[static_cast<std::size_t>(c.i)];
-    c.j = renamed[static_cast<std::size_t>(c.j)];
-    if (c.i > c.j) {
-      std::swap(c.i, c.j);
-      c.ft = -c.ft;
-    }
-  }
-  std::sort(s.contacts.begin(), s.contacts.end(), [](const Contact& a, const Contact& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
 }
 
 }  // namespace qg::md

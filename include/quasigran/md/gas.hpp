@@ -12,12 +12,4 @@ namespace qg::md {
 State random_gas(std::size_t n, double solid_fraction, std::uint64_t seed, double diameter = 1e-3,
                  const Material& material = {});
 
-// Renumbers the grains in slab order (bins of about one mean diameter: z, then y, then x; the
-// stored order within a bin), the contacts with them (i < j kept, listed in (i, j) order).
-// Nothing physical changes. A packing compressed from random_gas's ordered gas has moved its
-// grains by diameters: its index order is only roughly spatial, and in a 2-thread MD run the
-// pairs that read the other thread's grains spread over many more pair blocks (15 of 36 instead
-// of ~8 on the 4000-grain benchmark packing), which leaves less work to overlap with the wait.
-void number_grains_by_position(State& s);
-
 }  // namespace qg::md
