@@ -343,10 +343,13 @@ WorkSplit::Range Engine::grain_range(int t, int team) const {
 }
 
 void Engine::place_split(int team) {
-  std::vector<std::size_t> key{static_cast<std::size_t>(rebuilds_), static_cast<std::size_t>(team)};
-  for (int t = 0; t < team; ++t) key.push_back(pair_split_.range(t, team).end);
-  if (key == placed_key_) return;
-  placed_key_ = std::move(key);
+  // Placed for this list and split already? (Checked every step: no allocation.)
+  bool same = placed_key_.size() == static_cast<std::size_t>(team) + 2 &&
+              placed_key_[0] == static_cast<std::size_t>(rebuilds_) && placed_key_[1] == static_cast<std::size_t>(team);
+  for (int t = 0; same && t < team; ++t) same = placed_key_[static_cast<std::size_t>(t) + 2] == pair_split_.range(t, team).end;
+  if (same) return;
+  placed_key_.assign({static_cast<std::size_t>(rebuilds_), static_cast<std::size_t>(team)});
+  for (int t = 0; t < team; ++t) placed_key_.push_back(pair_split_.range(t, team).end);
   placed_team_ = team;
   const PairList& P = pairs_;
   const std::size_t n = state_.grains.size();
@@ -638,10 +641,15 @@ double Engine::gather_blocks(double hdt, const ThreadPlan& plan, int t, int team
     const std::size_t c = plan.grain_blocks[at];
     Mat3 kinetic = Mat3::Zero();
     for (std::size_t k = c * kGrainChunk; k < std::min(n, (c + 1) * kGrainChunk); ++k) {
-      const GatherLead lead = lead_[k];
-      PartialSum sum = lead.count ? lead_sum_[static_cast<std::size_t>(lead.slot)] : PartialSum{};
-      Vec3 &F = sum.force, &T = sum.torque;
-      add_entries(P, P.first[k] + lead.count, P.first[k + 1], g.r[k], F, T);
+      Vec3 F = Vec3::Zero(), T = Vec3::Zero();
+      int from = P.first[k];
+      if (const GatherLead lead = lead_[k]; lead.count > 0) {  // go on from the other thread's sum
+        const PartialSum& sum = lead_sum_[static_cast<std::size_t>(lead.slot)];
+        F = sum.force;
+        T = sum.torque;
+        from += lead.count;
+      }
+      add_entries(P, from, P.first[k + 1], g.r[k], F, T);
       force_[k] = F;
       torque_[k] = T;
       g.v[k] += hdt * inv_mass_[k] * F;
