@@ -12,6 +12,11 @@
 // - "fork_join_us": an empty 2-thread parallel region, opened and closed (what a parallel region
 //   per MD step costs); "counter_barrier_us": the two threads of one region meeting at a pair of
 //   step counters (what md::Engine::run pays per step instead).
+// - "synced_fma_speedup": the FMA loop cut into chunks of ~50 us, the two threads meeting at step
+//   counters after each chunk, as the MD step's threads do every step. Equal to "speedup" on two
+//   cores the host leaves alone; lower when it takes a vCPU away now and then, since each such
+//   pause of one thread stalls the other at the next meeting. What no split of the MD work can
+//   win back.
 // Usage: core_probe   (prints one JSON line)
 #include <omp.h>
 
@@ -84,6 +89,36 @@ double roundtrip_ns() {
   return seconds / static_cast<double>(rounds) * 1e9;
 }
 
+double synced_fma_seconds(int threads) {
+  const long chunks = 4000, per_chunk = 20000;  // 128-lane iterations: ~50 us a chunk here
+  struct alignas(64) Counter {
+    std::atomic<long> value{0};
+  };
+  static Counter reached[2];
+  reached[0].value = reached[1].value = 0;
+  double sink = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+  {
+    const int t = omp_get_thread_num();
+    double a[128];
+    for (int k = 0; k < 128; ++k) a[k] = 1.0 + 1e-9 * (k + t);
+    for (long c = 1; c <= chunks; ++c) {
+      for (long i = 0; i < per_chunk; ++i)
+#pragma omp simd
+        for (int k = 0; k < 128; ++k) a[k] = a[k] * 0.999999999 + 1e-9;
+      if (threads == 2) {
+        reached[t].value.store(c, std::memory_order_release);
+        while (reached[1 - t].value.load(std::memory_order_acquire) < c) {
+        }
+      }
+    }
+    for (int k = 0; k < 128; ++k) sink += a[k];
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sink == sink ? s : -1;
+}
+
 double fork_join_us() {
   const int rounds = 20000;
   static volatile int sink = 0;
@@ -124,7 +159,9 @@ int main() {
   const double f1 = fma_seconds(1), f2 = fma_seconds(2);
   const double s1 = stream_seconds(1), s2 = stream_seconds(2);
   std::printf("{\"fma_1\": %.4f, \"fma_2\": %.4f, \"speedup\": %.3f, \"stream_1\": %.4f, \"stream_2\": %.4f, "
-              "\"stream_speedup\": %.3f, \"roundtrip_ns\": %.1f, \"fork_join_us\": %.2f, \"counter_barrier_us\": %.2f}\n",
-              f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2, roundtrip_ns(), fork_join_us(), counter_barrier_us());
+              "\"stream_speedup\": %.3f, \"roundtrip_ns\": %.1f, \"fork_join_us\": %.2f, \"counter_barrier_us\": %.2f, "
+              "\"synced_fma_speedup\": %.3f}\n",
+              f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2, roundtrip_ns(), fork_join_us(), counter_barrier_us(),
+              2 * synced_fma_seconds(1) / synced_fma_seconds(2));
   return 0;
 }

@@ -3,7 +3,9 @@
 # moment. ROUNDS rounds, each of:
 #   core_probe                          speed-ups of an FMA loop and of a cache-resident stream
 #                                       (nothing shared): what the two vCPUs give perfect code;
-#                                       and the round trip of a cache line between the cores;
+#                                       of the FMA loop with the threads meeting every ~50 us
+#                                       (what host preemption costs synchronized threads); and
+#                                       the round trip of a cache line between the cores;
 #   md_throughput --only-threads 1      pinned to vCPU 0, then to vCPU 1 (taskset): the two vCPUs
 #                                       of this VM are not always equal for the MD step;
 #   md_throughput --only-threads 2      threads bound one per core (OMP_PROC_BIND=true
@@ -27,17 +29,18 @@ for r in $(seq 1 "$ROUNDS"); do
   probe=$(echo "$line" | sed -n 's/.*"speedup": \([0-9.]*\).*/\1/p')
   stream=$(echo "$line" | sed -n 's/.*"stream_speedup": \([0-9.]*\).*/\1/p')
   trip=$(echo "$line" | sed -n 's/.*"roundtrip_ns": \([0-9.]*\).*/\1/p')
+  synced=$(echo "$line" | sed -n 's/.*"synced_fma_speedup": \([0-9.]*\).*/\1/p')
   c0=$(md taskset -c 0 "$B/md_throughput" --only-threads 1)
   c1=$(md taskset -c 1 "$B/md_throughput" --only-threads 1)
   bound=$(OMP_PROC_BIND=true OMP_PLACES=cores md "$B/md_throughput" --only-threads 2)
   free=$(md "$B/md_throughput" --only-threads 2)
-  echo "$r $probe $stream $c0 $c1 $bound $free ${trip:-0}"
+  echo "$r $probe $stream $c0 $c1 $bound $free ${trip:-0} ${synced:-0}"
 done | awk '
   function median(a, n,   i, j, t) { for (i = 1; i <= n; i++) for (j = i + 1; j <= n; j++) if (a[j] < a[i]) { t = a[i]; a[i] = a[j]; a[j] = t }
                                     return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2 }
   { best = $4 > $5 ? $4 : $5
-    printf "round %d: core_probe fma %.2f stream %.2f round trip %.0f ns | 1 thread vCPU0 %.3e vCPU1 %.3e (ceiling %.2f) | 2 threads bound %.3e: %.2f, unbound %.3e: %.2f\n",
-           $1, $2, $3, $8, $4, $5, ($4 + $5) / best, $6, $6 / best, $7, $7 / best
+    printf "round %d: core_probe fma %.2f stream %.2f synced fma %.2f round trip %.0f ns | 1 thread vCPU0 %.3e vCPU1 %.3e (ceiling %.2f) | 2 threads bound %.3e: %.2f, unbound %.3e: %.2f\n",
+           $1, $2, $3, $9, $8, $4, $5, ($4 + $5) / best, $6, $6 / best, $7, $7 / best
     fma[NR] = $2; st[NR] = $3; ceil[NR] = ($4 + $5) / best; sb[NR] = $6 / best; sf[NR] = $7 / best; one[NR] = best; two[NR] = $6
     if (best > top1) top1 = best; if ($6 > top2) top2 = $6; if ($7 > top2) top2 = $7 }
   END { n = NR
