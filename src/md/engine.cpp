@@ -353,17 +353,16 @@ void Engine::place_split(int team) {
   placed_team_ = team;
   const PairList& P = pairs_;
   const std::size_t n = state_.grains.size();
-  const auto pair_owner = [&](int entry) {
-    const auto block = static_cast<std::size_t>(entry >> 1) / kChunk;
-    int t = 0;
-    while (t + 1 < team && pair_split_.range(t, team).end <= block) ++t;
-    return t;
-  };
-  const auto grain_owner = [&](std::size_t k) {
-    int t = 0;
-    while (t + 1 < team && grain_range(t, team).end * kGrainChunk <= k) ++t;
-    return t;
-  };
+  // Owners by block, looked up (this runs while the other threads wait: ~0.5 ms a call when the
+  // owners were searched per entry, some 16 calls in 3000 steps).
+  std::vector<int> pair_block_owner(chunk_count(P.size()), 0), grain_block_owner(chunk_count(n, kGrainChunk), 0);
+  for (int t = 0; t < team; ++t) {
+    const WorkSplit::Range pairs = pair_split_.range(t, team), grains = grain_range(t, team);
+    std::fill(pair_block_owner.begin() + static_cast<long>(pairs.begin), pair_block_owner.begin() + static_cast<long>(pairs.end), t);
+    std::fill(grain_block_owner.begin() + static_cast<long>(grains.begin), grain_block_owner.begin() + static_cast<long>(grains.end), t);
+  }
+  const auto pair_owner = [&](int entry) { return pair_block_owner[static_cast<std::size_t>(entry >> 1) / kChunk]; };
+  const auto grain_owner = [&](std::size_t k) { return grain_block_owner[k / kGrainChunk]; };
   // Grains with a pair of another thread (their gather waits for it), and the leading runs.
   std::vector<char> shared(n, 0);
   lead_.assign(n, GatherLead{});
