@@ -29,22 +29,40 @@
 
 namespace {
 
-double fma_seconds(int threads) {
-  const long n = 8000000000L;  // lane updates per thread
+// Each thread runs `chunks` chunks of the FMA loop (128 independent lanes, `per_chunk`
+// iterations each, no memory traffic); with `meet`, the threads meet at step counters after each
+// chunk, as the MD step's threads do every step. Seconds for the whole.
+double fma_seconds(int threads, long chunks, long per_chunk, bool meet) {
+  struct alignas(64) Counter {
+    std::atomic<long> value{0};
+  };
+  static Counter reached[2];
+  reached[0].value = reached[1].value = 0;
   double sink = 0;
   const auto t0 = std::chrono::steady_clock::now();
 #pragma omp parallel num_threads(threads) reduction(+ : sink)
   {
+    const int t = omp_get_thread_num();
     double a[128];
-    for (int k = 0; k < 128; ++k) a[k] = 1.0 + 1e-9 * (k + omp_get_thread_num());
-    for (long i = 0; i < n / 128; ++i)
+    for (int k = 0; k < 128; ++k) a[k] = 1.0 + 1e-9 * (k + t);
+    for (long c = 1; c <= chunks; ++c) {
+      for (long i = 0; i < per_chunk; ++i)
 #pragma omp simd
-      for (int k = 0; k < 128; ++k) a[k] = a[k] * 0.999999999 + 1e-9;
+        for (int k = 0; k < 128; ++k) a[k] = a[k] * 0.999999999 + 1e-9;
+      if (meet && threads == 2) {
+        reached[t].value.store(c, std::memory_order_release);
+        while (reached[1 - t].value.load(std::memory_order_acquire) < c) {
+        }
+      }
+    }
     for (int k = 0; k < 128; ++k) sink += a[k];
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sink == sink ? s : -1;  // the sink keeps the loop
 }
+
+// ~0.2 s of FMA work per thread, in 4000 chunks of ~50 us.
+constexpr long kFmaChunks = 4000, kFmaPerChunk = 20000;
 
 double stream_seconds(int threads) {
   const std::size_t n = 256 * 1024 / sizeof(double);
@@ -89,36 +107,6 @@ double roundtrip_ns() {
   return seconds / static_cast<double>(rounds) * 1e9;
 }
 
-double synced_fma_seconds(int threads) {
-  const long chunks = 4000, per_chunk = 20000;  // 128-lane iterations: ~50 us a chunk here
-  struct alignas(64) Counter {
-    std::atomic<long> value{0};
-  };
-  static Counter reached[2];
-  reached[0].value = reached[1].value = 0;
-  double sink = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-#pragma omp parallel num_threads(threads) reduction(+ : sink)
-  {
-    const int t = omp_get_thread_num();
-    double a[128];
-    for (int k = 0; k < 128; ++k) a[k] = 1.0 + 1e-9 * (k + t);
-    for (long c = 1; c <= chunks; ++c) {
-      for (long i = 0; i < per_chunk; ++i)
-#pragma omp simd
-        for (int k = 0; k < 128; ++k) a[k] = a[k] * 0.999999999 + 1e-9;
-      if (threads == 2) {
-        reached[t].value.store(c, std::memory_order_release);
-        while (reached[1 - t].value.load(std::memory_order_acquire) < c) {
-        }
-      }
-    }
-    for (int k = 0; k < 128; ++k) sink += a[k];
-  }
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return sink == sink ? s : -1;
-}
-
 double fork_join_us() {
   const int rounds = 20000;
   static volatile int sink = 0;
@@ -130,38 +118,17 @@ double fork_join_us() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / rounds * 1e6;
 }
 
-double counter_barrier_us() {
-  struct alignas(64) Counter {
-    std::atomic<long> value{0};
-  };
-  static Counter reached[2];
-  reached[0].value = reached[1].value = 0;
-  const long rounds = 20000;
-  double seconds = 0;
-#pragma omp parallel num_threads(2)
-  {
-    const int t = omp_get_thread_num();
-#pragma omp barrier
-    const auto t0 = std::chrono::steady_clock::now();
-    for (long k = 1; k <= rounds; ++k) {
-      reached[t].value.store(k, std::memory_order_release);
-      while (reached[1 - t].value.load(std::memory_order_acquire) < k) {
-      }
-    }
-    if (t == 0) seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-  return seconds / static_cast<double>(rounds) * 1e6;
-}
-
 }  // namespace
 
 int main() {
-  const double f1 = fma_seconds(1), f2 = fma_seconds(2);
+  const double f1 = fma_seconds(1, kFmaChunks, kFmaPerChunk, false), f2 = fma_seconds(2, kFmaChunks, kFmaPerChunk, false);
+  const double m1 = fma_seconds(1, kFmaChunks, kFmaPerChunk, true), m2 = fma_seconds(2, kFmaChunks, kFmaPerChunk, true);
   const double s1 = stream_seconds(1), s2 = stream_seconds(2);
+  const long meetings = 20000;  // with no work between them: what one meeting costs
+  const double barrier_us = fma_seconds(2, meetings, 0, true) / static_cast<double>(meetings) * 1e6;
   std::printf("{\"fma_1\": %.4f, \"fma_2\": %.4f, \"speedup\": %.3f, \"stream_1\": %.4f, \"stream_2\": %.4f, "
               "\"stream_speedup\": %.3f, \"roundtrip_ns\": %.1f, \"fork_join_us\": %.2f, \"counter_barrier_us\": %.2f, "
               "\"synced_fma_speedup\": %.3f}\n",
-              f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2, roundtrip_ns(), fork_join_us(), counter_barrier_us(),
-              2 * synced_fma_seconds(1) / synced_fma_seconds(2));
+              f1, f2, 2 * f1 / f2, s1, s2, 2 * s1 / s2, roundtrip_ns(), fork_join_us(), barrier_us, 2 * m1 / m2);
   return 0;
 }

@@ -11,7 +11,9 @@
 // T-thread run (for quick A/B comparisons; the JSON line then has no speed-up), with the work
 // split the threads ended with (pair_shares) and each thread's seconds in the step's phases
 // (drift, pair forces, gather, waiting for the other threads, serial part between steps: where a
-// 2-thread step loses time).
+// 2-thread step loses time), each thread's plan at the end (Engine::plan_summary: pair blocks,
+// those reading only its own grains, grain blocks, those with only its pairs, the other
+// threads' grains it reads, its leading sums) and the plan placements of the timed run.
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/lammps.hpp"
 #include "quasigran/io/state_io.hpp"
@@ -83,6 +85,9 @@ double cpu_now() {
 }
 std::uint64_t g_checksum = 0;
 long g_rebuilds = 0;
+std::string g_plans;  // each thread's plan at the end
+long g_placements = 0;  // plan placements during the timed run
+double g_placement_us = 0;  // each, on average
 
 std::uint64_t checksum(const Grains& g) {
   std::uint64_t h = 1469598103934665603ull;
@@ -108,7 +113,8 @@ double throughput(const State& start, int threads, long steps, double dt) {
   md::Engine e(s, set);
   e.run(100);  // warm-up
   e.reset_thread_times();
-  const long rebuilds_before = e.rebuilds();
+  const long rebuilds_before = e.rebuilds(), placements_before = e.placements();
+  const double placement_seconds_before = e.placement_seconds();
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = cpu_now();
   e.run(steps);
@@ -125,6 +131,15 @@ double throughput(const State& start, int threads, long steps, double dt) {
                   t.gather, t.waiting, t.serial);
     g_phases += buf;
   }
+  g_plans.clear();
+  for (const auto& p : e.plan_summary()) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%s[%zu, %zu, %zu, %zu, %zu, %zu]", g_plans.empty() ? "" : ", ", p.pair_blocks,
+                  p.own_pair_blocks, p.grain_blocks, p.own_grain_blocks, p.foreign_grains, p.leads);
+    g_plans += buf;
+  }
+  g_placements = e.placements() - placements_before;
+  g_placement_us = g_placements > 0 ? (e.placement_seconds() - placement_seconds_before) / static_cast<double>(g_placements) * 1e6 : 0.0;
   g_shares.clear();
   for (double share : e.pair_split().shares())
     g_shares += (g_shares.empty() ? "" : ", ") + std::to_string(share).substr(0, 5);
@@ -175,10 +190,13 @@ int main(int argc, char** argv) {
       // per CPU second: on a busy machine a 1-thread run's CPU time is steadier than its wall time
       std::printf("{\"grains\": %zu, \"steps\": %ld, \"threads\": %d, \"particle_steps_per_s\": %.4g, "
                   "\"particle_steps_per_cpu_s\": %.4g, \"pressure_after_run\": %.17g, \"checksum\": \"%016llx\", "
-                  "\"pair_shares\": [%s], \"list_rebuilds\": %ld, \"wall_s\": %.4f, \"thread_seconds_drift_pairs_gather_waiting_serial\": [%s]}\n",
+                  "\"pair_shares\": [%s], \"list_rebuilds\": %ld, \"wall_s\": %.4f, \"thread_seconds_drift_pairs_gather_waiting_serial\": [%s], "
+                  "\"thread_plans_pairblocks_own_grainblocks_own_foreigngrains_leads\": [%s], \"placements\": %ld, "
+                  "\"placement_us_each\": %.1f}\n",
                   s.grains.size(), steps, only_threads, rate,
                   static_cast<double>(steps) * static_cast<double>(s.grains.size()) / g_cpu_seconds, g_final_pressure,
-                  static_cast<unsigned long long>(g_checksum), g_shares.c_str(), g_rebuilds, g_wall_seconds, g_phases.c_str());
+                  static_cast<unsigned long long>(g_checksum), g_shares.c_str(), g_rebuilds, g_wall_seconds, g_phases.c_str(),
+                  g_plans.c_str(), g_placements, g_placement_us);
       return 0;
     }
     const double one = throughput(s, 1, steps, dt);

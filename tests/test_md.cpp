@@ -224,14 +224,51 @@ TEST(Engine, VerletListCompleteUnderCellDeformation) {
   }
 }
 
-// Runs a dense packing for a few hundred steps with the given thread count, the threads' work
-// split starting from `shares` (empty: equal).
-// 400 steps at 150 kPa from the shipped packing, by run() (with more than one thread, one
-// parallel region for all of them) or by step() calls (a region each).
+// The shipped packing at 150 kPa, stirred: each grain given a velocity that carries it ~0.3 mean
+// diameters in 400 steps (fixed pseudo-random directions), so that the list is rebuilt.
+State stirred() {
+  State s = shipped();
+  for (auto& a : s.control.axis) a = {AxisMode::Stress, 150e3};
+  State probe = s;
+  const double dt = md::Engine(probe).dt();
+  const double d = 2 * s.grains.r[0], speed = 0.3 * d / (400 * dt);
+  std::uint64_t seed = 12345;
+  const auto next = [&] {  // xorshift64: the same numbers on every platform
+    seed ^= seed << 13;
+    seed ^= seed >> 7;
+    seed ^= seed << 17;
+    return static_cast<double>(seed >> 11) / 9007199254740992.0 - 0.5;
+  };
+  for (auto& v : s.grains.v) v = speed * Vec3(next(), next(), next()).normalized();
+  return s;
+}
+
+// The list is rebuilt before the drift, on a bound of the displacement the drift will reach
+// (Engine::begin_step): with grains moving fast it must still hold every touching pair, at
+// every step (checked every 10 steps against a brute-force search).
+TEST(Engine, VerletListCompleteWhileGrainsMoveFast) {
+  State s = stirred();
+  md::Engine e(s);
+  for (int k = 1; k <= 400; ++k) {
+    e.step();
+    if (k % 10) continue;
+    e.write_back();
+    const auto brute = contacts_from_geometry(s);
+    ASSERT_EQ(brute.size(), s.contacts.size()) << "step " << k;
+    for (std::size_t c = 0; c < brute.size(); ++c) {
+      ASSERT_EQ(brute[c].i, s.contacts[c].i) << "step " << k;
+      ASSERT_EQ(brute[c].j, s.contacts[c].j) << "step " << k;
+    }
+  }
+  EXPECT_GE(e.rebuilds(), 2);
+}
+
+// 400 steps from `start` with the given thread count, the threads' work split starting from
+// `shares` (empty: equal), by run() (one parallel region for all of them) or by step() calls
+// (a region each).
 State short_run(int threads, const State& start, const std::vector<double>& shares = {}, bool stepwise = false) {
   omp_set_num_threads(threads);
   State s = start;
-  for (auto& a : s.control.axis) a = {AxisMode::Stress, 150e3};
   md::Engine e(s);
   if (!shares.empty()) {
     e.set_thread_shares(shares);
@@ -249,23 +286,7 @@ State short_run(int threads, const State& start, const std::vector<double>& shar
 }
 
 TEST(Engine, BitwiseIdenticalForAnyThreadCount) {
-  // The shipped packing, stirred: each grain given a velocity that carries it ~0.3 mean
-  // diameters in 400 steps (fixed pseudo-random directions), so that the list is rebuilt.
-  State start = shipped();
-  {
-    State probe = start;
-    for (auto& a : probe.control.axis) a = {AxisMode::Stress, 150e3};
-    const double dt = md::Engine(probe).dt();
-    const double d = 2 * start.grains.r[0], speed = 0.3 * d / (400 * dt);
-    std::uint64_t seed = 12345;
-    const auto next = [&] {  // xorshift64: the same numbers on every platform
-      seed ^= seed << 13;
-      seed ^= seed >> 7;
-      seed ^= seed << 17;
-      return static_cast<double>(seed >> 11) / 9007199254740992.0 - 0.5;
-    };
-    for (auto& v : start.grains.v) v = speed * Vec3(next(), next(), next()).normalized();
-  }
+  const State start = stirred();
   const State one = short_run(1, start), again = short_run(1, start), two = short_run(2, start),
               three = short_run(3, start);
   // Lopsided splits (the balancer moves them from there, by the threads' timings): who computes

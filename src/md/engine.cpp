@@ -111,7 +111,7 @@ Engine::Engine(State& state, Settings settings) : state_(state), settings_(setti
   pairs_.build_gather_index(n);
   set_pair_constants(pairs_);
   cell_at_build_ = state_.cell.L;
-  compute_forces_and_kick(0.0, 0.0);  // the state's own forces: no increment of the tangential history
+  compute_initial_forces();
   derive_pressure_scale();
 }
 
@@ -197,9 +197,9 @@ Engine::StepSetup Engine::begin_step(int threads) {
   // list is rebuilt here, serially, and the threads then need no barrier to agree on it.
   double d2 = 0, v2 = 0, a2 = 0;
   for (int t = 0; t < s.threads; ++t) {
-    d2 = std::max(d2, thread_max_[t].displacement2);
-    v2 = std::max(v2, thread_max_[t].velocity2);
-    a2 = std::max(a2, thread_max_[t].acceleration2);
+    d2 = std::max(d2, ahead_[t].displacement2);
+    v2 = std::max(v2, ahead_[t].velocity2);
+    a2 = std::max(a2, ahead_[t].acceleration2);
   }
   if (needs_rebuild(std::sqrt(d2) + s.dt * std::sqrt(v2) + s.hdt * s.dt * std::sqrt(a2))) {
     rebuild();
@@ -225,11 +225,8 @@ void Engine::step() {
 }
 
 void Engine::run(long steps) {
+  if (steps <= 0) return;
   const int threads = std::max(omp_get_max_threads(), 1);
-  if (threads == 1 || steps < 2) {
-    for (long k = 0; k < steps; ++k) step();
-    return;
-  }
   // One parallel region for all the steps: thread 0 does the serial part between two steps
   // (the control, the cell, the split, a list rebuild) while the others wait on a step counter.
   // The same functions in the same order as step(), so bitwise the same trajectory; what it saves
@@ -264,7 +261,7 @@ void Engine::step_body(const StepSetup& s, int t, int team) {
   // contiguous blocks (WorkSplit) and, within them, first on those that need nothing of another
   // thread; it waits for the others' drifts (pair forces) or pairs (gather) only before the
   // blocks that do, usually long after the others have got there.
-  if (team != placed_team_) {
+  if (placed_key_[1] != static_cast<std::size_t>(team)) {
 #pragma omp single
     place_split(team);  // (only when the runtime gives fewer threads than asked)
   }
@@ -315,8 +312,8 @@ double Engine::wait_for_others(const std::vector<Signal>& signal, int t, int tea
 }
 
 int Engine::prepare_split(int threads) {
-  if (static_cast<int>(thread_max_.size()) < threads) {
-    thread_max_.resize(static_cast<std::size_t>(threads));
+  if (static_cast<int>(ahead_.size()) < threads) {
+    ahead_.resize(static_cast<std::size_t>(threads));
     thread_times_.resize(static_cast<std::size_t>(threads));
     drifted_ = std::vector<Signal>(static_cast<std::size_t>(threads));
     pairs_done_ = std::vector<Signal>(static_cast<std::size_t>(threads));
@@ -348,9 +345,9 @@ void Engine::place_split(int team) {
               placed_key_[0] == static_cast<std::size_t>(rebuilds_) && placed_key_[1] == static_cast<std::size_t>(team);
   for (int t = 0; same && t < team; ++t) same = placed_key_[static_cast<std::size_t>(t) + 2] == pair_split_.range(t, team).end;
   if (same) return;
+  const double start = now();
   placed_key_.assign({static_cast<std::size_t>(rebuilds_), static_cast<std::size_t>(team)});
   for (int t = 0; t < team; ++t) placed_key_.push_back(pair_split_.range(t, team).end);
-  placed_team_ = team;
   const PairList& P = pairs_;
   const std::size_t n = state_.grains.size();
   // Owners by block, looked up (this runs while the other threads wait: ~0.5 ms a call when the
@@ -415,6 +412,16 @@ void Engine::place_split(int team) {
     plan.grain_blocks.insert(plan.grain_blocks.end(), later.begin(), later.end());
   }
   lead_sum_.resize(lead_grain_.size());
+  ++placements_;
+  placement_seconds_ += now() - start;
+}
+
+std::vector<Engine::PlanSummary> Engine::plan_summary() const {
+  std::vector<PlanSummary> out;
+  for (const ThreadPlan& p : plan_)
+    out.push_back({p.pair_blocks.size(), p.own_pair_blocks, p.grain_blocks.size(), p.own_grain_blocks,
+                   p.foreign_grains.size(), p.leads.end - p.leads.begin});
+  return out;
 }
 
 void Engine::sum_gather_leads(int t) {
@@ -470,25 +477,16 @@ void Engine::finish_reductions(double dt) {
   for (const auto& k : chunk_kinetic_) kinetic_tensor_ += k;
 }
 
-void Engine::compute_forces_and_kick(double dt, double hdt) {
+void Engine::compute_initial_forces() {
   begin_reductions();
-  const int threads = prepare_split(std::max(omp_get_max_threads(), 1));
+  // A step that moves nothing (dt = 0, no stretch): the forces of the state's own contacts,
+  // with no increment of their tangential history.
+  StepSetup s;
+  s.threads = prepare_split(std::max(omp_get_max_threads(), 1));
   ++epoch_;
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num(), team = omp_get_num_threads();
-    if (team != placed_team_) {
-#pragma omp single
-      place_split(team);
-    }
-    const ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
-    drifted_[t].epoch.store(epoch_, std::memory_order_release);
-    pair_force_blocks(dt, plan, t, team);
-    sum_gather_leads(t);
-    pairs_done_[t].epoch.store(epoch_, std::memory_order_release);
-    gather_blocks(hdt, plan, t, team);
-  }
-  finish_reductions(dt);
+#pragma omp parallel num_threads(s.threads)
+  step_body(s, omp_get_thread_num(), omp_get_num_threads());
+  finish_reductions(0.0);
 }
 
 double Engine::pair_force_blocks(double dt, const ThreadPlan& plan, int t, int team) {
@@ -660,7 +658,7 @@ double Engine::gather_blocks(double hdt, const ThreadPlan& plan, int t, int team
     }
     chunk_kinetic_[c] = kinetic;
   }
-  thread_max_[t] = ahead;
+  ahead_[t] = ahead;
   return waited;
 }
 

@@ -56,8 +56,7 @@ class Engine {
   explicit Engine(State& state, Settings settings = {});
 
   void step();
-  // `steps` steps, bitwise the same as as many step() calls (with more than one thread, in one
-  // parallel region).
+  // `steps` steps in one parallel region, bitwise the same as as many step() calls.
   void run(long steps);
 
   // Sets a new control (targets or strain rates) and the pressure scale that goes with it.
@@ -103,8 +102,9 @@ class Engine {
   // Copies the contacts and their history into state.contacts (call before saving).
   void write_back();
 
-  // The threads' shares of the pair and grain loops start from these (one per OpenMP thread,
-  // normalized), then follow the measured speeds (WorkSplit). Results do not depend on them.
+  // The threads' shares of the pair blocks (and so of the grains) start from these (one per
+  // OpenMP thread, normalized), then follow the measured speeds (WorkSplit). Results do not
+  // depend on them.
   void set_thread_shares(const std::vector<double>& shares);
   const WorkSplit& pair_split() const { return pair_split_; }
 
@@ -117,12 +117,22 @@ class Engine {
     double drift = 0, pairs = 0, gather = 0, waiting = 0, serial = 0;
   };
   const std::vector<ThreadTimes>& thread_times() const { return thread_times_; }
+  // Each thread's plan for the current split (bench/md_throughput): its pair blocks and those
+  // that read only its own grains, its grain blocks and those none of whose pairs another thread
+  // computes, the other threads' grains its pairs read, the grains whose leading gather entries
+  // it sums. And how often the plans were placed (serial, while the other threads wait), in how
+  // many seconds in all.
+  struct PlanSummary {
+    std::size_t pair_blocks = 0, own_pair_blocks = 0, grain_blocks = 0, own_grain_blocks = 0, foreign_grains = 0, leads = 0;
+  };
+  std::vector<PlanSummary> plan_summary() const;
+  long placements() const { return placements_; }
+  double placement_seconds() const { return placement_seconds_; }
   void reset_thread_times() { std::fill(thread_times_.begin(), thread_times_.end(), ThreadTimes{}); }
 
  private:
-  // Pair forces after the grains moved by v dt (dt = 0: forces of the current history), then
-  // the gather and closing half kick (hdt; 0 for none), in a parallel region of its own.
-  void compute_forces_and_kick(double dt, double hdt);
+  // The forces of the state as given (its contacts' history unchanged), for the first step's kick.
+  void compute_initial_forces();
   // Called by each thread t of a parallel region on the blocks of its plan, those that need
   // nothing of another thread first; both return the seconds spent waiting for the others.
   struct ThreadPlan;
@@ -212,8 +222,9 @@ class Engine {
     WorkSplit::Range leads;                // its slots of lead_sum_
   };
   std::vector<ThreadPlan> plan_;
-  std::vector<std::size_t> placed_key_;  // the split and list plan_ was placed for
-  int placed_team_ = 0;
+  std::vector<std::size_t> placed_key_;  // the list (rebuild count), team and split plan_ was placed for
+  long placements_ = 0;
+  double placement_seconds_ = 0;
   // Step counters each thread raises after its drift and after its pairs (one line each).
   struct alignas(64) Signal {
     std::atomic<long> epoch{0};
@@ -225,7 +236,7 @@ class Engine {
   struct alignas(64) Ahead {
     double displacement2 = 0, velocity2 = 0, acceleration2 = 0;
   };
-  std::vector<Ahead> thread_max_;
+  std::vector<Ahead> ahead_;
   std::vector<ThreadTimes> thread_times_;
   long contacts_created_ = 0;
   long steps_ = 0, rebuilds_ = 0;
