@@ -8,7 +8,7 @@
 #include <vector>
 
 namespace qg::cli {
-bool g_stop = false;
+std::atomic<bool> g_stop{false};  // lock-free, so a signal handler may store to it
 }
 extern "C" void on_signal(int) { qg::cli::g_stop = true; }
 

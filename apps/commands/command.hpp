@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -29,7 +30,7 @@ std::vector<std::uint64_t> parse_seeds(const std::string& text);
 SizeDistribution parse_size_option(const std::string& text);
 
 // Raised by SIGINT/SIGTERM: long runs poll it, stop at their next check and save what they have.
-extern bool g_stop;
+extern std::atomic<bool> g_stop;
 
 Command add_info_command(CLI::App& app);
 Command add_gas_command(CLI::App& app);

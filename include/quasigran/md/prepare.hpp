@@ -4,6 +4,7 @@
 #include "quasigran/md/compress.hpp"
 #include "quasigran/md/run.hpp"
 
+#include <atomic>
 #include <nlohmann/json.hpp>
 #include <cstdint>
 #include <functional>
@@ -46,7 +47,7 @@ struct PrepareOptions {
   Settings md;                          // control gain, rate cap, time step rule
   long max_steps = 3'000'000;           // per compression stage
   std::string out_dir = ".";
-  const bool* stop_requested = nullptr;
+  const std::atomic<bool>* stop_requested = nullptr;
   // Reports (unset: none; the library prints nothing): each stage as it starts, and the
   // compressions' progress every progress_seconds (RunOptions::on_progress).
   std::function<void(const PrepareStage&)> on_stage;

@@ -2,6 +2,7 @@
 // Driving an engine: run until SPEC §3 equilibrium or a step budget, with progress reports.
 #include "quasigran/md/engine.hpp"
 
+#include <atomic>
 #include <functional>
 #include <string>
 
@@ -23,7 +24,7 @@ struct RunOptions {
   // format_progress(p) on stderr.
   std::function<void(const Progress&)> on_progress;
   std::function<void(const Progress&)> on_check;     // at every equilibrium check (history)
-  const bool* stop_requested = nullptr;               // polled between checks (signal handler)
+  const std::atomic<bool>* stop_requested = nullptr;               // polled between checks (signal handler)
 };
 
 struct RunResult {

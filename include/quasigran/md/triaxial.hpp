@@ -13,6 +13,7 @@
 // quasistatic results must not depend on it (docs/triaxial.md shows it).
 #include "quasigran/md/engine.hpp"
 
+#include <atomic>
 #include <nlohmann/json.hpp>
 #include <functional>
 #include <string>
@@ -83,7 +84,7 @@ struct TriaxialOptions {
   double progress_seconds = 5;
   std::function<void(const TriaxialStart&)> on_start;
   std::function<void(const TriaxialProgress&)> on_progress;
-  const bool* stop_requested = nullptr;
+  const std::atomic<bool>* stop_requested = nullptr;
 };
 
 struct TriaxialRow {

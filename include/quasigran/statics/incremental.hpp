@@ -22,6 +22,7 @@
 // relative displacement (non-negative dissipation).
 #include "quasigran/core/state.hpp"
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -79,7 +80,7 @@ struct PathSettings {
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
-  const bool* stop_requested = nullptr;
+  const std::atomic<bool>* stop_requested = nullptr;
   // Called after an accepted increment, at most every progress_seconds of wall time (<= 0 or
   // no callback: no report). The command-line tool prints it on stderr.
   std::function<void(const PathProgress&)> on_progress;
