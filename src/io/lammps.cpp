@@ -118,19 +118,38 @@ static std::string title_size_distribution(const std::string& title, const std::
   }
 }
 
-State read_lammps_data(std::istream& in, const std::string& name) {
-  DataReader rd(in, name);
-  const std::string not_data =
-      ": not a quasigran state (no first line 'quasigran-state 1') and not a LAMMPS data file";
-  if (!rd.raw_title())
-    throw Error(name + ": empty file (not a quasigran state: no first line 'quasigran-state 1')");
+namespace {
 
-  // --- header -------------------------------------------------------------------------------
-  std::optional<long long> natoms;
+// The header of a data file: the atom count and the box.
+struct DataHeader {
+  std::size_t atoms = 0;
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+};
+
+const char* const kLoNames[3] = {"xlo", "ylo", "zlo"};
+const char* const kHiNames[3] = {"xhi", "yhi", "zhi"};
+
+// One "lo hi xlo xhi" line; false if the line is not a box line.
+bool read_box_line(const DataReader& rd, DataHeader& h, bool have_box[3]) {
+  const auto& t = rd.tokens();
+  for (int a = 0; a < 3; ++a) {
+    if (t.size() == 4 && t[2] == kLoNames[a] && t[3] == kHiNames[a]) {
+      h.lo[a] = parse_double(t[0], rd.where(), kLoNames[a]);
+      h.hi[a] = parse_double(t[1], rd.where(), kHiNames[a]);
+      if (!(h.hi[a] > h.lo[a]))
+        throw Error(rd.where() + ": empty box: " + kHiNames[a] + " <= " + kLoNames[a]);
+      have_box[a] = true;
+      return true;
+    }
+  }
+  return false;
+}
+
+// The header lines, up to the first section keyword (left pushed back).
+DataHeader read_data_header(DataReader& rd, const std::string& not_data) {
+  std::optional<long long> natoms;
+  DataHeader h;
   bool have_box[3] = {false, false, false};
-  const char* lo_names[3] = {"xlo", "ylo", "zlo"};
-  const char* hi_names[3] = {"xhi", "yhi", "zhi"};
   while (rd.next()) {
     const auto& t = rd.tokens();
     if (!starts_numeric(t[0])) {
@@ -142,18 +161,7 @@ State read_lammps_data(std::istream& in, const std::string& name) {
       if (*natoms < 0) throw Error(rd.where() + ": negative atom count (wrong count)");
       continue;
     }
-    bool box_line = false;
-    for (int a = 0; a < 3; ++a) {
-      if (t.size() == 4 && t[2] == lo_names[a] && t[3] == hi_names[a]) {
-        lo[a] = parse_double(t[0], rd.where(), lo_names[a]);
-        hi[a] = parse_double(t[1], rd.where(), hi_names[a]);
-        if (!(hi[a] > lo[a]))
-          throw Error(rd.where() + ": empty box: " + hi_names[a] + " <= " + lo_names[a]);
-        have_box[a] = true;
-        box_line = true;
-      }
-    }
-    if (box_line) continue;
+    if (read_box_line(rd, h, have_box)) continue;
     if (t.size() == 6 && t[3] == "xy" && t[4] == "xz" && t[5] == "yz") {
       for (int k = 0; k < 3; ++k)
         if (parse_double(t[k], rd.where(), "tilt factor") != 0.0)
@@ -163,92 +171,104 @@ State read_lammps_data(std::istream& in, const std::string& name) {
     }
     // Other header lines ("1 atom types", "0 bonds", ...) carry nothing a packing needs.
   }
-  if (!natoms)
-    throw Error(name + not_data + " (no 'N atoms' header line)");
+  if (!natoms) throw Error(rd.name() + not_data + " (no 'N atoms' header line)");
   for (int a = 0; a < 3; ++a)
     if (!have_box[a])
-      throw Error(name + ": LAMMPS data file without a '" + lo_names[a] + " " + hi_names[a] +
+      throw Error(rd.name() + ": LAMMPS data file without a '" + kLoNames[a] + " " + kHiNames[a] +
                   "' header line");
-  const std::size_t n = static_cast<std::size_t>(*natoms);
+  h.atoms = static_cast<std::size_t>(*natoms);
+  return h;
+}
 
-  // --- sections -----------------------------------------------------------------------------
-  std::vector<Atom> atoms;
-  bool have_atoms = false, have_vel = false;
-  std::vector<std::pair<long long, std::pair<Vec3, Vec3>>> vel;
+// Calls row() for each of the n data lines of the section that starts at `where`.
+template <class Row>
+void read_section_rows(DataReader& rd, std::size_t n, const char* what, const std::string& where, Row&& row) {
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!rd.next())
+      throw Error(rd.name() + ": truncated file: the " + what + " section at " + where + " has " +
+                  std::to_string(k) + " of the " + std::to_string(n) + " atoms announced in the header");
+    if (!starts_numeric(rd.tokens()[0]))
+      throw Error(rd.where() + ": truncated " + what + " section (or wrong count): " + std::to_string(k) +
+                  " of the " + std::to_string(n) + " atoms announced in the header come before '" +
+                  std::string(rd.body()) + "'");
+    row();
+  }
+}
+
+// One line of an atom_style sphere Atoms section.
+Atom parse_atom_row(const DataReader& rd) {
+  const auto& t = rd.tokens();
+  const std::string w = rd.where();
+  if (t.size() != 7 && t.size() != 10)
+    throw Error(w + ": expected 7 or 10 columns for atom_style sphere (atom-ID atom-type "
+                    "diameter density x y z [ix iy iz]), found " +
+                std::to_string(t.size()));
+  Atom at;
+  at.id = parse_int(t[0], w, "atom-ID");
+  parse_int(t[1], w, "atom-type");
+  at.diameter = parse_double(t[2], w, "diameter");
+  at.density = parse_double(t[3], w, "density");
+  for (int a = 0; a < 3; ++a) at.x[a] = parse_double(t[4 + a], w, "position");
+  for (std::size_t k = 7; k < t.size(); ++k) parse_int(t[k], w, "image flag");
+  if (!(at.diameter > 0.0))
+    throw Error(w + ": atom " + std::to_string(at.id) + " has diameter " + format_double(at.diameter) +
+                (at.diameter < 0.0 ? " (negative radius)" : " (zero radius: point particle)"));
+  if (!(at.density > 0.0))
+    throw Error(w + ": atom " + std::to_string(at.id) + " has density " + format_double(at.density) +
+                " (must be > 0)");
+  at.where = w;
+  return at;
+}
+
+using VelocityRow = std::pair<long long, std::pair<Vec3, Vec3>>;
+
+// One line of a Velocities section: atom-ID, velocity, angular velocity.
+VelocityRow parse_velocity_row(const DataReader& rd) {
+  const auto& t = rd.tokens();
+  const std::string w = rd.where();
+  if (t.size() != 7)
+    throw Error(w + ": expected 7 columns for atom_style sphere velocities (atom-ID vx vy "
+                    "vz wx wy wz), found " +
+                std::to_string(t.size()));
+  Vec3 v, om;
+  const long long id = parse_int(t[0], w, "atom-ID");
+  for (int a = 0; a < 3; ++a) v[a] = parse_double(t[1 + a], w, "velocity");
+  for (int a = 0; a < 3; ++a) om[a] = parse_double(t[4 + a], w, "angular velocity");
+  return {id, {v, om}};
+}
+
+// "Atoms # sphere": refuses any other atom style named in the section's comment.
+void require_sphere_style(const std::string& style, const std::string& where) {
+  if (style.empty()) return;
+  std::vector<std::string_view> st;
+  split(style, st);
+  if (st[0] != "sphere")
+    throw Error(where + ": atom style '" + std::string(st[0]) +
+                "' is not supported (need atom_style sphere: atom-ID atom-type diameter "
+                "density x y z)");
+}
+
+// The sections after the header: Atoms (required), Velocities (optional), others skipped.
+void read_data_sections(DataReader& rd, std::size_t n, std::vector<Atom>& atoms, std::vector<VelocityRow>& vel,
+                        bool& have_vel) {
+  bool have_atoms = false;
   while (rd.next()) {
     if (starts_numeric(rd.tokens()[0]))
       throw Error(rd.where() + ": numeric data where a section keyword was expected (more lines "
                                "than the " + std::to_string(n) + " atoms of the header? wrong count)");
     const std::string section(rd.body());
-    const std::string style(rd.comment());
     const std::string where = rd.where();
-    auto read_rows = [&](const char* what, auto&& row) {
-      for (std::size_t k = 0; k < n; ++k) {
-        if (!rd.next())
-          throw Error(name + ": truncated file: the " + what + " section at " + where +
-                      " has " + std::to_string(k) + " of the " + std::to_string(n) +
-                      " atoms announced in the header");
-        if (!starts_numeric(rd.tokens()[0]))
-          throw Error(rd.where() + ": truncated " + what + " section (or wrong count): " +
-                      std::to_string(k) + " of the " + std::to_string(n) +
-                      " atoms announced in the header come before '" + std::string(rd.body()) +
-                      "'");
-        row();
-      }
-    };
     if (section == "Atoms") {
       if (have_atoms) throw Error(where + ": second Atoms section");
       have_atoms = true;
-      if (!style.empty()) {
-        std::vector<std::string_view> st;
-        split(style, st);
-        if (st[0] != "sphere")
-          throw Error(where + ": atom style '" + std::string(st[0]) +
-                      "' is not supported (need atom_style sphere: atom-ID atom-type diameter "
-                      "density x y z)");
-      }
+      require_sphere_style(std::string(rd.comment()), where);
       atoms.reserve(std::min<std::size_t>(n, 1u << 22));
-      read_rows("Atoms", [&] {
-        const auto& t = rd.tokens();
-        const std::string w = rd.where();
-        if (t.size() != 7 && t.size() != 10)
-          throw Error(w + ": expected 7 or 10 columns for atom_style sphere (atom-ID atom-type "
-                          "diameter density x y z [ix iy iz]), found " +
-                      std::to_string(t.size()));
-        Atom at;
-        at.id = parse_int(t[0], w, "atom-ID");
-        parse_int(t[1], w, "atom-type");
-        at.diameter = parse_double(t[2], w, "diameter");
-        at.density = parse_double(t[3], w, "density");
-        for (int a = 0; a < 3; ++a) at.x[a] = parse_double(t[4 + a], w, "position");
-        for (std::size_t k = 7; k < t.size(); ++k) parse_int(t[k], w, "image flag");
-        if (!(at.diameter > 0.0))
-          throw Error(w + ": atom " + std::to_string(at.id) + " has diameter " +
-                      format_double(at.diameter) +
-                      (at.diameter < 0.0 ? " (negative radius)" : " (zero radius: point particle)"));
-        if (!(at.density > 0.0))
-          throw Error(w + ": atom " + std::to_string(at.id) + " has density " +
-                      format_double(at.density) + " (must be > 0)");
-        at.where = w;
-        atoms.push_back(std::move(at));
-      });
+      read_section_rows(rd, n, "Atoms", where, [&] { atoms.push_back(parse_atom_row(rd)); });
     } else if (section == "Velocities") {
       if (have_vel) throw Error(where + ": second Velocities section");
       have_vel = true;
       vel.reserve(std::min<std::size_t>(n, 1u << 22));
-      read_rows("Velocities", [&] {
-        const auto& t = rd.tokens();
-        const std::string w = rd.where();
-        if (t.size() != 7)
-          throw Error(w + ": expected 7 columns for atom_style sphere velocities (atom-ID vx vy "
-                          "vz wx wy wz), found " +
-                      std::to_string(t.size()));
-        Vec3 v, om;
-        const long long id = parse_int(t[0], w, "atom-ID");
-        for (int a = 0; a < 3; ++a) v[a] = parse_double(t[1 + a], w, "velocity");
-        for (int a = 0; a < 3; ++a) om[a] = parse_double(t[4 + a], w, "angular velocity");
-        vel.push_back({id, {v, om}});
-      });
+      read_section_rows(rd, n, "Velocities", where, [&] { vel.push_back(parse_velocity_row(rd)); });
     } else {
       // Masses, Bonds, Pair Coeffs, ...: not needed for a packing; skip to the next section.
       while (rd.next()) {
@@ -259,47 +279,48 @@ State read_lammps_data(std::istream& in, const std::string& name) {
       }
     }
   }
-  if (!have_atoms) throw Error(name + ": LAMMPS data file without an Atoms section");
+  if (!have_atoms) throw Error(rd.name() + ": LAMMPS data file without an Atoms section");
+}
 
-  // --- assemble -----------------------------------------------------------------------------
+// Sorts the atoms by ID (refusing duplicates) and gives each its Velocities line.
+void order_atoms(std::vector<Atom>& atoms, std::vector<VelocityRow>& vel, bool have_vel, const std::string& name) {
   std::sort(atoms.begin(), atoms.end(), [](const Atom& a, const Atom& b) { return a.id < b.id; });
   for (std::size_t k = 1; k < atoms.size(); ++k)
     if (atoms[k].id == atoms[k - 1].id)
-      throw Error(atoms[k].where + ": duplicate atom-ID " + std::to_string(atoms[k].id) +
-                  " (also at " + atoms[k - 1].where + ")");
-  if (have_vel) {
-    std::sort(vel.begin(), vel.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (std::size_t k = 0; k < n; ++k) {
-      if (vel[k].first != atoms[k].id) {
-        // Either a Velocities ID without atom, a duplicate, or a missing one.
-        const auto it = std::lower_bound(
-            vel.begin(), vel.end(), atoms[k].id,
-            [](const auto& e, long long id) { return e.first < id; });
-        const bool present = it != vel.end() && it->first == atoms[k].id;
-        throw Error(name + ": Velocities section " +
-                    (present ? "lists an atom-ID twice or one that has no atom"
-                             : "has no line for atom-ID " + std::to_string(atoms[k].id)));
-      }
-      atoms[k].v = vel[k].second.first;
-      atoms[k].w = vel[k].second.second;
+      throw Error(atoms[k].where + ": duplicate atom-ID " + std::to_string(atoms[k].id) + " (also at " +
+                  atoms[k - 1].where + ")");
+  if (!have_vel) return;
+  std::sort(vel.begin(), vel.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t k = 0; k < atoms.size(); ++k) {
+    if (vel[k].first != atoms[k].id) {
+      // Either a Velocities ID without atom, a duplicate, or a missing one.
+      const auto it = std::lower_bound(vel.begin(), vel.end(), atoms[k].id,
+                                       [](const auto& e, long long id) { return e.first < id; });
+      const bool present = it != vel.end() && it->first == atoms[k].id;
+      throw Error(name + ": Velocities section " +
+                  (present ? "lists an atom-ID twice or one that has no atom"
+                           : "has no line for atom-ID " + std::to_string(atoms[k].id)));
     }
+    atoms[k].v = vel[k].second.first;
+    atoms[k].w = vel[k].second.second;
   }
+}
 
+// The state of the ordered atoms in the header's box (positions folded into the cell).
+State state_of_atoms(const std::vector<Atom>& atoms, const DataHeader& h) {
   State s;
   const double density = atoms.empty() ? s.material.density : atoms[0].density;
   for (const Atom& a : atoms)
     if (a.density != density)
-      throw Error(a.where + ": atom " + std::to_string(a.id) + " has density " +
-                  format_double(a.density) + " but atom " + std::to_string(atoms[0].id) +
-                  " has " + format_double(density) +
+      throw Error(a.where + ": atom " + std::to_string(a.id) + " has density " + format_double(a.density) +
+                  " but atom " + std::to_string(atoms[0].id) + " has " + format_double(density) +
                   ": all grains must share one density (one material)");
   s.material.density = density;
-  s.cell.L = hi - lo;
+  s.cell.L = h.hi - h.lo;
   s.cell.L0 = s.cell.L;
-  s.grains.resize(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    Vec3 y = atoms[k].x - lo;
+  s.grains.resize(atoms.size());
+  for (std::size_t k = 0; k < atoms.size(); ++k) {
+    Vec3 y = atoms[k].x - h.lo;
     for (int a = 0; a < 3; ++a) {
       if (!(y[a] >= 0.0 && y[a] < s.cell.L[a])) {  // fold; leave values inside exactly as read
         y[a] -= s.cell.L[a] * std::floor(y[a] / s.cell.L[a]);
@@ -311,6 +332,24 @@ State read_lammps_data(std::istream& in, const std::string& name) {
     s.grains.v[k] = atoms[k].v;
     s.grains.w[k] = atoms[k].w;
   }
+  return s;
+}
+
+}  // namespace
+
+State read_lammps_data(std::istream& in, const std::string& name) {
+  DataReader rd(in, name);
+  const std::string not_data =
+      ": not a quasigran state (no first line 'quasigran-state 1') and not a LAMMPS data file";
+  if (!rd.raw_title())
+    throw Error(name + ": empty file (not a quasigran state: no first line 'quasigran-state 1')");
+  const DataHeader header = read_data_header(rd, not_data);
+  std::vector<Atom> atoms;
+  std::vector<VelocityRow> vel;
+  bool have_vel = false;
+  read_data_sections(rd, header.atoms, atoms, vel, have_vel);
+  order_atoms(atoms, vel, have_vel, name);
+  State s = state_of_atoms(atoms, header);
   s.contacts = contacts_from_geometry(s);
   s.size_distribution = title_size_distribution(rd.title(), name);
   return s;
