@@ -11,7 +11,7 @@
 // T-thread run (for quick A/B comparisons; the JSON line then has no speed-up), with the work
 // split the threads ended with (pair_shares) and each thread's seconds in the step's phases
 // (drift, pair forces, gather, waiting for the other threads, serial part between steps: where a
-// 2-thread step loses time), each thread's plan at the end (Engine::plan_summary: pair blocks,
+// 2-thread step loses time), each thread's plan at the end (StepScheduler::plan_summary: pair blocks,
 // those reading only its own grains, grain blocks, those with only its pairs, the other
 // threads' grains it reads, its leading sums) and the plan placements of the timed run.
 #include "quasigran/analysis/packing.hpp"
@@ -75,7 +75,7 @@ void agitate(State& s) {
 
 double g_final_pressure = 0;
 std::string g_shares;  // the pair loop's work split at the end of the run (Engine::pair_split)
-std::string g_phases;  // per thread: seconds in drift, pairs, gather, barriers (Engine::thread_times)
+std::string g_phases;  // per thread: seconds in drift, pairs, gather, barriers (StepScheduler::thread_times)
 double g_cpu_seconds = 0;
 double g_wall_seconds = 0;  // process CPU time of the timed steps (all threads)
 
@@ -113,9 +113,10 @@ double throughput(const State& start, int threads, long steps, double dt) {
   set.dt = dt;
   md::Engine e(s, set);
   e.run(100);  // warm-up
-  e.reset_thread_times();
-  const long rebuilds_before = e.rebuilds(), placements_before = e.placements();
-  const double placement_seconds_before = e.placement_seconds();
+  const md::StepScheduler& sched = e.scheduler();
+  const std::vector<md::StepScheduler::ThreadTimes> times_before = sched.thread_times();
+  const long rebuilds_before = e.rebuilds(), placements_before = sched.placements();
+  const double placement_seconds_before = sched.placement_seconds();
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = cpu_now();
   e.run(steps);
@@ -126,23 +127,25 @@ double throughput(const State& start, int threads, long steps, double dt) {
   g_checksum = checksum(s.grains);
   g_rebuilds = e.rebuilds() - rebuilds_before;
   g_phases.clear();
-  for (const auto& t : e.thread_times()) {
+  for (std::size_t k = 0; k < sched.thread_times().size(); ++k) {
+    const auto& t = sched.thread_times()[k];
+    const auto b = k < times_before.size() ? times_before[k] : md::StepScheduler::ThreadTimes{};
     char buf[200];
-    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f, %.4f, %.4f, %.4f]", g_phases.empty() ? "" : ", ", t.drift, t.pairs,
-                  t.gather, t.waiting, t.serial);
+    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f, %.4f, %.4f, %.4f]", g_phases.empty() ? "" : ", ", t.drift - b.drift,
+                  t.pairs - b.pairs, t.gather - b.gather, t.waiting - b.waiting, t.serial - b.serial);
     g_phases += buf;
   }
   g_plans.clear();
-  for (const auto& p : e.plan_summary()) {
+  for (const auto& p : sched.plan_summary()) {
     char buf[200];
     std::snprintf(buf, sizeof buf, "%s[%zu, %zu, %zu, %zu, %zu, %zu]", g_plans.empty() ? "" : ", ", p.pair_blocks,
                   p.own_pair_blocks, p.grain_blocks, p.own_grain_blocks, p.foreign_grains, p.leads);
     g_plans += buf;
   }
-  g_placements = e.placements() - placements_before;
-  g_placement_us = g_placements > 0 ? (e.placement_seconds() - placement_seconds_before) / static_cast<double>(g_placements) * 1e6 : 0.0;
+  g_placements = sched.placements() - placements_before;
+  g_placement_us = g_placements > 0 ? (sched.placement_seconds() - placement_seconds_before) / static_cast<double>(g_placements) * 1e6 : 0.0;
   g_shares.clear();
-  for (double share : e.pair_split().shares())
+  for (double share : sched.split().shares())
     g_shares += (g_shares.empty() ? "" : ", ") + std::to_string(share).substr(0, 5);
   return static_cast<double>(steps) * static_cast<double>(s.grains.size()) / sec;
 }

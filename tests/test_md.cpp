@@ -272,7 +272,7 @@ State short_run(int threads, const State& start, const std::vector<double>& shar
   md::Engine e(s);
   if (!shares.empty()) {
     e.set_thread_shares(shares);
-    EXPECT_NEAR(e.pair_split().shares()[0], shares[0] / std::accumulate(shares.begin(), shares.end(), 0.0), 1e-12);
+    EXPECT_NEAR(e.scheduler().split().shares()[0], shares[0] / std::accumulate(shares.begin(), shares.end(), 0.0), 1e-12);
   }
   if (stepwise) {
     for (int k = 0; k < 400; ++k) e.step();

@@ -168,12 +168,12 @@ Engine::StepSetup Engine::begin_step(int threads) {
     begin_reductions();
     s.threads = prepare_split(threads);
   }
-  ++epoch_;
+  sched_.next_epoch();
   return s;
 }
 
 void Engine::end_step(const StepSetup& s) {
-  end_split_step();
+  sched_.end_step();
   finish_reductions(s.dt);
   state_.time += s.dt;
   ++steps_;
@@ -199,20 +199,18 @@ void Engine::run(long steps) {
   {
     const int t = omp_get_thread_num(), team = omp_get_num_threads();
     for (long k = 0; k < steps; ++k) {
-      const long epoch = epoch_;  // (written by thread 0 only while the others wait below)
+      const long epoch = sched_.epoch();  // (changed by thread 0 only while the others wait below)
       step_body(s, t, team);
-      finished_[t].epoch.store(epoch, std::memory_order_release);
+      sched_.mark_finished(t, epoch);
       if (t == 0) {
-        thread_times_[0].waiting += wait_for_others(finished_, 0, team);
+        sched_.times(0).waiting += sched_.wait_finished(0, team);
         const double t0 = now();
         end_step(s);
         if (k + 1 < steps) s = begin_step(team);
-        started_.epoch.store(epoch + 1, std::memory_order_release);
-        thread_times_[0].serial += now() - t0;
+        sched_.release(epoch + 1);
+        sched_.times(0).serial += now() - t0;
       } else if (k + 1 < steps) {
-        const double t0 = now();
-        spin_until(started_.epoch, epoch + 1);
-        thread_times_[static_cast<std::size_t>(t)].waiting += now() - t0;
+        sched_.times(t).waiting += sched_.wait_released(epoch + 1);
       }
     }
   }
@@ -223,17 +221,17 @@ void Engine::step_body(const StepSetup& s, int t, int team) {
   // contiguous blocks (WorkSplit) and, within them, first on those that need nothing of another
   // thread; it waits for the others' drifts (pair forces) or pairs (gather) only before the
   // blocks that do, usually long after the others have got there.
-  if (placed_key_[1] != static_cast<std::size_t>(team)) {
-#pragma omp single
-    place_split(team);  // (only when the runtime gives fewer threads than asked)
-  }
   auto& g = state_.grains;
+  const std::size_t n = g.size();
+  if (!sched_.placed_for(team)) {
+#pragma omp single
+    sched_.place(team, pairs_, n, rebuilds_);  // (only when the runtime gives fewer threads than asked)
+  }
   const double dt = s.dt, hdt = s.hdt;
   const Vec3 stretch = s.stretch;
-  const ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
+  const ThreadPlan& plan = sched_.plan(t);
   const double t0 = now();
-  const auto mine = grain_range(t, team);
-  const std::size_t n = g.size();
+  const auto mine = sched_.grain_range(t, team, pairs_, n);
   for (std::size_t k = mine.begin * kGrainChunk; k < std::min(n, mine.end * kGrainChunk); ++k) {
     g.v[k] += hdt * inv_mass_[k] * force_[k];
     g.w[k] += hdt * inv_inertia_[k] * torque_[k];
@@ -241,169 +239,34 @@ void Engine::step_body(const StepSetup& s, int t, int team) {
     displacement_[k] += du;
     g.x[k] = state_.cell.wrap((g.x[k] + du).cwiseProduct(stretch));
   }
-  drifted_[t].epoch.store(epoch_, std::memory_order_release);
+  sched_.mark_drifted(t);
   const double t1 = now();
   const double waited_pairs = pair_force_blocks(dt, plan, t, team);
-  sum_gather_leads(t);
-  pairs_done_[t].epoch.store(epoch_, std::memory_order_release);
+  sched_.sum_leads(t, pairs_, g.r);
+  sched_.mark_pairs_done(t);
   const double t2 = now();
   const double waited_gather = gather_blocks(hdt, plan, t, team);
   const double t3 = now();
   // The split balances whole steps, not the pair phase alone: nothing in a step waits for all
   // threads but its end, and the thread with the boundary's grains pays for them in its drift
   // and gather (the other cores' copies of their lines).
-  pair_split_.record(t, (t3 - t0) - waited_pairs - waited_gather);
-  ThreadTimes& clock = thread_times_[t];
+  sched_.record(t, (t3 - t0) - waited_pairs - waited_gather);
+  StepScheduler::ThreadTimes& clock = sched_.times(t);
   clock.drift += t1 - t0;
   clock.pairs += t2 - t1 - waited_pairs;
   clock.gather += t3 - t2 - waited_gather;
   clock.waiting += waited_pairs + waited_gather;
 }
 
-bool Engine::others_reached(const std::vector<Signal>& signal, int t, int team) const {
-  for (int u = 0; u < team; ++u)
-    if (u != t && signal[u].epoch.load(std::memory_order_acquire) < epoch_) return false;
-  return true;
-}
-
-double Engine::wait_for_others(const std::vector<Signal>& signal, int t, int team) const {
-  const double start = now();
-  for (int u = 0; u < team; ++u)
-    if (u != t) spin_until(signal[u].epoch, epoch_);
-  return now() - start;
-}
-
 int Engine::prepare_split(int threads) {
-  if (static_cast<int>(ahead_.size()) < threads) {
-    ahead_.resize(static_cast<std::size_t>(threads));
-    thread_times_.resize(static_cast<std::size_t>(threads));
-    drifted_ = std::vector<Signal>(static_cast<std::size_t>(threads));
-    pairs_done_ = std::vector<Signal>(static_cast<std::size_t>(threads));
-    finished_ = std::vector<Signal>(static_cast<std::size_t>(threads));
-  }
-  pair_split_.resize(threads, chunk_count(pairs_.size()));
-  place_split(threads);
+  if (static_cast<int>(ahead_.size()) < threads) ahead_.resize(static_cast<std::size_t>(threads));
+  sched_.prepare(threads, pairs_, state_.grains.size(), rebuilds_);
   return threads;
-}
-
-std::size_t Engine::grain_block_at(std::size_t pair_block) const {
-  const PairList& P = pairs_;
-  const std::size_t first = pair_block * kChunk;  // in (i, j) order: the block's smallest i
-  if (first >= P.size()) return chunk_count(state_.grains.size(), kGrainChunk);
-  const auto i = static_cast<std::size_t>(P.i[P.by_ij.empty() ? first : static_cast<std::size_t>(P.by_ij[first])]);
-  return (i + kGrainChunk / 2) / kGrainChunk;
-}
-
-WorkSplit::Range Engine::grain_range(int t, int team) const {
-  // Every grain has an owner, with or without pairs.
-  const WorkSplit::Range pairs = pair_split_.range(t, team);
-  return {t == 0 ? 0 : grain_block_at(pairs.begin),
-          t + 1 == team ? chunk_count(state_.grains.size(), kGrainChunk) : grain_block_at(pairs.end)};
-}
-
-void Engine::place_split(int team) {
-  // Placed for this list and split already? (Checked every step: no allocation.)
-  bool same = placed_key_.size() == static_cast<std::size_t>(team) + 2 &&
-              placed_key_[0] == static_cast<std::size_t>(rebuilds_) && placed_key_[1] == static_cast<std::size_t>(team);
-  for (int t = 0; same && t < team; ++t) same = placed_key_[static_cast<std::size_t>(t) + 2] == pair_split_.range(t, team).end;
-  if (same) return;
-  const double start = now();
-  placed_key_.assign({static_cast<std::size_t>(rebuilds_), static_cast<std::size_t>(team)});
-  for (int t = 0; t < team; ++t) placed_key_.push_back(pair_split_.range(t, team).end);
-  const PairList& P = pairs_;
-  const std::size_t n = state_.grains.size();
-  // Owners by block, looked up (this runs while the other threads wait: ~0.5 ms a call when the
-  // owners were searched per entry, some 16 calls in 3000 steps).
-  std::vector<int> pair_block_owner(chunk_count(P.size()), 0), grain_block_owner(chunk_count(n, kGrainChunk), 0);
-  for (int t = 0; t < team; ++t) {
-    const WorkSplit::Range pairs = pair_split_.range(t, team), grains = grain_range(t, team);
-    std::fill(pair_block_owner.begin() + static_cast<long>(pairs.begin), pair_block_owner.begin() + static_cast<long>(pairs.end), t);
-    std::fill(grain_block_owner.begin() + static_cast<long>(grains.begin), grain_block_owner.begin() + static_cast<long>(grains.end), t);
-  }
-  const auto pair_owner = [&](int entry) { return pair_block_owner[static_cast<std::size_t>(entry >> 1) / kChunk]; };
-  const auto grain_owner = [&](std::size_t k) { return grain_block_owner[k / kGrainChunk]; };
-  // Grains with a pair of another thread (their gather waits for it), and the leading runs.
-  std::vector<char> shared(n, 0);
-  lead_.assign(n, GatherLead{});
-  std::vector<std::vector<int>> leads_of(static_cast<std::size_t>(team));
-  for (std::size_t k = 0; k < n; ++k) {
-    const int b = P.first[k], e = P.first[k + 1], own = grain_owner(k);
-    for (int q = b; q < e; ++q) shared[k] |= pair_owner(P.entry[q]) != own;
-    if (b == e || pair_owner(P.entry[b]) == own) continue;
-    const int u = pair_owner(P.entry[b]);
-    int q = b;
-    while (q < e && pair_owner(P.entry[q]) == u) ++q;
-    lead_[k].count = q - b;
-    leads_of[static_cast<std::size_t>(u)].push_back(static_cast<int>(k));
-  }
-  lead_grain_.clear();
-  plan_.assign(static_cast<std::size_t>(team), ThreadPlan{});
-  for (int t = 0; t < team; ++t) {
-    ThreadPlan& plan = plan_[static_cast<std::size_t>(t)];
-    plan.leads.begin = lead_grain_.size();
-    for (const int k : leads_of[static_cast<std::size_t>(t)]) {
-      lead_[static_cast<std::size_t>(k)].slot = static_cast<int>(lead_grain_.size());
-      lead_grain_.push_back(k);
-    }
-    plan.leads.end = lead_grain_.size();
-    // Pair blocks that read only this thread's grains first, the others after them.
-    const WorkSplit::Range blocks = pair_split_.range(t, team), grains = grain_range(t, team);
-    std::vector<std::size_t> later;
-    for (std::size_t c = blocks.begin; c < blocks.end; ++c) {
-      bool foreign = false;
-      for (std::size_t p = c * kChunk; p < std::min(P.size(), (c + 1) * kChunk); ++p)
-        for (const int k : {P.i[p], P.j[p]})
-          if (grain_owner(static_cast<std::size_t>(k)) != t) {
-            foreign = true;
-            plan.foreign_grains.push_back(k);
-          }
-      (foreign ? later : plan.pair_blocks).push_back(c);
-    }
-    plan.own_pair_blocks = plan.pair_blocks.size();
-    plan.pair_blocks.insert(plan.pair_blocks.end(), later.begin(), later.end());
-    std::sort(plan.foreign_grains.begin(), plan.foreign_grains.end());
-    plan.foreign_grains.erase(std::unique(plan.foreign_grains.begin(), plan.foreign_grains.end()), plan.foreign_grains.end());
-    // Grain blocks whose pairs are all this thread's first.
-    later.clear();
-    for (std::size_t c = grains.begin; c < grains.end; ++c) {
-      bool waits = false;
-      for (std::size_t k = c * kGrainChunk; k < std::min(n, (c + 1) * kGrainChunk); ++k) waits |= shared[k] != 0;
-      (waits ? later : plan.grain_blocks).push_back(c);
-    }
-    plan.own_grain_blocks = plan.grain_blocks.size();
-    plan.grain_blocks.insert(plan.grain_blocks.end(), later.begin(), later.end());
-  }
-  lead_sum_.resize(lead_grain_.size());
-  ++placements_;
-  placement_seconds_ += now() - start;
-}
-
-std::vector<Engine::PlanSummary> Engine::plan_summary() const {
-  std::vector<PlanSummary> out;
-  for (const ThreadPlan& p : plan_)
-    out.push_back({p.pair_blocks.size(), p.own_pair_blocks, p.grain_blocks.size(), p.own_grain_blocks,
-                   p.foreign_grains.size(), p.leads.end - p.leads.begin});
-  return out;
-}
-
-void Engine::sum_gather_leads(int t) {
-  const auto& r = state_.grains.r;
-  const WorkSplit::Range slots = plan_[static_cast<std::size_t>(t)].leads;
-  for (std::size_t s = slots.begin; s < slots.end; ++s) {
-    const auto k = static_cast<std::size_t>(lead_grain_[s]);
-    PartialSum sum;
-    add_entries(pairs_, pairs_.first[k], pairs_.first[k] + lead_[k].count, r[k], sum.force, sum.torque);
-    lead_sum_[s] = sum;
-  }
-}
-
-void Engine::end_split_step() {
-  pair_split_.end_step(kBalanceWindow);
 }
 
 void Engine::set_thread_shares(const std::vector<double>& shares) {
   prepare_split(std::max(omp_get_max_threads(), 1));
-  pair_split_.set_shares(shares);
+  sched_.set_shares(shares);
 }
 
 void Engine::set_pair_constants(PairList& P) const {
@@ -445,7 +308,7 @@ void Engine::compute_initial_forces() {
   // with no increment of their tangential history.
   StepSetup s;
   s.threads = prepare_split(std::max(omp_get_max_threads(), 1));
-  ++epoch_;
+  sched_.next_epoch();
 #pragma omp parallel num_threads(s.threads)
   step_body(s, omp_get_thread_num(), omp_get_num_threads());
   finish_reductions(0.0);

@@ -134,10 +134,10 @@ double Engine::pair_force_blocks(double dt, const ThreadPlan& plan, int t, int t
   double waited = 0;
   for (std::size_t at = 0; at < plan.pair_blocks.size(); ++at) {
     if (!drifted && at == plan.own_pair_blocks) {
-      waited = wait_for_others(drifted_, t, team);
+      waited = sched_.wait_drifted(t, team);
       drifted = true;
     } else if (!drifted && next_foreign < plan.foreign_grains.size()) {
-      drifted = others_reached(drifted_, t, team);
+      drifted = sched_.others_drifted(t, team);
     }
     const std::size_t c = plan.pair_blocks[at];
     ChunkSums sums;
@@ -178,14 +178,14 @@ double Engine::gather_blocks(double hdt, const ThreadPlan& plan, int t, int team
   double waited = 0;
   Ahead ahead;
   for (std::size_t at = 0; at < plan.grain_blocks.size(); ++at) {
-    if (at == plan.own_grain_blocks) waited = wait_for_others(pairs_done_, t, team);
+    if (at == plan.own_grain_blocks) waited = sched_.wait_pairs_done(t, team);
     const std::size_t c = plan.grain_blocks[at];
     Mat3 kinetic = Mat3::Zero();
     for (std::size_t k = c * kGrainChunk; k < std::min(n, (c + 1) * kGrainChunk); ++k) {
       Vec3 F = Vec3::Zero(), T = Vec3::Zero();
       int from = P.first[k];
-      if (const GatherLead lead = lead_[k]; lead.count > 0) {  // go on from the other thread's sum
-        const PartialSum& sum = lead_sum_[static_cast<std::size_t>(lead.slot)];
+      if (const StepScheduler::GatherLead lead = sched_.lead(k); lead.count > 0) {  // go on from the other thread's sum
+        const StepScheduler::PartialSum& sum = sched_.lead_sum(lead.slot);
         F = sum.force;
         T = sum.torque;
         from += lead.count;

@@ -10,7 +10,7 @@
 #include "quasigran/core/contact_law.hpp"
 #include "quasigran/core/state.hpp"
 #include "quasigran/md/pair_list.hpp"
-#include "quasigran/md/work_split.hpp"
+#include "quasigran/md/step_scheduler.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -108,36 +108,15 @@ class Engine {
   // OpenMP thread, normalized), then follow the measured speeds (WorkSplit). Results do not
   // depend on them.
   void set_thread_shares(const std::vector<double>& shares);
-  const WorkSplit& pair_split() const { return pair_split_; }
-
-  // Seconds each thread spent in each phase of the steps since the engine started (or the last
-  // reset): opening kick and drift, pair forces, gather and closing kick, waiting for the other
-  // threads (within a step, and in run() between steps), and in run() the serial part between
-  // two steps (thread 0: control, split, list rebuilds). Where a 2-thread step loses time
-  // (bench/md_throughput).
-  struct alignas(64) ThreadTimes {
-    double drift = 0, pairs = 0, gather = 0, waiting = 0, serial = 0;
-  };
-  const std::vector<ThreadTimes>& thread_times() const { return thread_times_; }
-  // Each thread's plan for the current split (bench/md_throughput): its pair blocks and those
-  // that read only its own grains, its grain blocks and those none of whose pairs another thread
-  // computes, the other threads' grains its pairs read, the grains whose leading gather entries
-  // it sums. And how often the plans were placed (serial, while the other threads wait), in how
-  // many seconds in all.
-  struct PlanSummary {
-    std::size_t pair_blocks = 0, own_pair_blocks = 0, grain_blocks = 0, own_grain_blocks = 0, foreign_grains = 0, leads = 0;
-  };
-  std::vector<PlanSummary> plan_summary() const;
-  long placements() const { return placements_; }
-  double placement_seconds() const { return placement_seconds_; }
-  void reset_thread_times() { std::fill(thread_times_.begin(), thread_times_.end(), ThreadTimes{}); }
+  // How the threads share the steps: the split, their plans and phase timers (bench/md_throughput).
+  const StepScheduler& scheduler() const { return sched_; }
 
  private:
   // The forces of the state as given (its contacts' history unchanged), for the first step's kick.
   void compute_initial_forces();
   // Called by each thread t of a parallel region on the blocks of its plan, those that need
   // nothing of another thread first; both return the seconds spent waiting for the others.
-  struct ThreadPlan;
+  using ThreadPlan = StepScheduler::ThreadPlan;
   // Pair forces over fixed blocks of pairs, with per-block sums of the virial; waits for the
   // other threads' drifts before the blocks that read their grains.
   double pair_force_blocks(double dt, const ThreadPlan& plan, int t, int team);
@@ -155,19 +134,8 @@ class Engine {
   StepSetup begin_step(int threads);
   void step_body(const StepSetup& s, int t, int team);
   void end_step(const StepSetup& s);
-  // Sizes the work splits for `threads` threads and the current list (serial); returns them.
+  // Sizes the scheduler for `threads` threads and the current list (serial); returns them.
   int prepare_split(int threads);
-  // Each thread's plan for the current split and list (serial; nothing when they are unchanged).
-  void place_split(int team);
-  // Thread t's grain blocks: those whose pairs (as i) its pair blocks hold, to a grain block.
-  WorkSplit::Range grain_range(int t, int team) const;
-  std::size_t grain_block_at(std::size_t pair_block) const;
-  // Thread t's sums of the gather's leading entries (GatherLead), after its pairs.
-  void sum_gather_leads(int t);
-  struct Signal;
-  bool others_reached(const std::vector<Signal>& signal, int t, int team) const;  // this step's epoch
-  double wait_for_others(const std::vector<Signal>& signal, int t, int team) const;
-  void end_split_step();
   // Size the per-block sums (one thread, before the loops) and add them in block order (after).
   void begin_reductions();
   void finish_reductions(double dt);
@@ -198,49 +166,12 @@ class Engine {
   std::vector<Mat3> chunk_virial_, chunk_kinetic_;
   std::vector<double> chunk_max_;
   std::vector<long> chunk_created_;
-  WorkSplit pair_split_;
-  // A grain's gather entries are in pair order, so those whose pairs another thread computes
-  // may come first, as one run (that thread's contiguous pair range). That thread sums them
-  // right after its pairs, in the gather's order, and the grain's owner goes on from the sum:
-  // the same additions in the same order, so bitwise the same forces, but the pair results stay
-  // in the cache of the core that wrote them and one 48-byte sum per grain crosses instead of a
-  // 64-byte record per pair (in the 2-thread benchmark 1073 pairs join ~460 grains of the other
-  // thread: docs/benchmarks.md).
-  struct GatherLead {
-    int count = 0;  // leading entries summed by another thread
-    int slot = 0;   // where that sum is
-  };
-  struct PartialSum {
-    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
-  };
-  std::vector<GatherLead> lead_;        // per grain
-  std::vector<int> lead_grain_;         // per slot (thread t's slots: plan_[t].leads)
-  std::vector<PartialSum> lead_sum_;    // per slot
-  struct ThreadPlan {
-    std::vector<std::size_t> pair_blocks;  // the first own_pair_blocks read only its own grains
-    std::size_t own_pair_blocks = 0;
-    std::vector<int> foreign_grains;       // the other threads' grains its pairs read
-    std::vector<std::size_t> grain_blocks; // the first own_grain_blocks have no other thread's pair
-    std::size_t own_grain_blocks = 0;
-    WorkSplit::Range leads;                // its slots of lead_sum_
-  };
-  std::vector<ThreadPlan> plan_;
-  std::vector<std::size_t> placed_key_;  // the list (rebuild count), team and split plan_ was placed for
-  long placements_ = 0;
-  double placement_seconds_ = 0;
-  // Step counters each thread raises after its drift and after its pairs (one line each).
-  struct alignas(64) Signal {
-    std::atomic<long> epoch{0};
-  };
-  std::vector<Signal> drifted_, pairs_done_, finished_;
-  Signal started_;  // run(): the step thread 0 has set up
-  long epoch_ = 0;
+  StepScheduler sched_;
   // What each thread's gather saw: the largest |displacement since the build|^2, |v|^2, |F/m|^2.
   struct alignas(64) Ahead {
     double displacement2 = 0, velocity2 = 0, acceleration2 = 0;
   };
   std::vector<Ahead> ahead_;
-  std::vector<ThreadTimes> thread_times_;
   long contacts_created_ = 0;
   long steps_ = 0, rebuilds_ = 0;
 };
