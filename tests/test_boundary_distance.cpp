@@ -33,7 +33,7 @@ std::string data(const std::string& rel) { return std::string(QG_DATA_DIR) + "/"
 const BoundaryDistanceResult& distance_of(AdmissibleBoundaryDistance& bd, const Network& net,
                                           const std::vector<Vec3>& slip = {}) {
   bd.compute(net, slip);
-  EXPECT_EQ(bd.info(), AdmissibleBoundaryDistance::Info::Success) << bd.message();
+  EXPECT_TRUE(bd.info().ok()) << bd.info().message;
   return bd.result();
 }
 

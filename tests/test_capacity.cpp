@@ -26,7 +26,7 @@ void expect_fcc_capacity(double mu) {
   const Network net = test::make_network(test::fcc(2), mu, StrainDofs::None);
   RigidCapacity cap;
   const CapacityResult& r = cap.solve(net);
-  ASSERT_EQ(r.status, CapacityResult::Status::Success) << r.message;
+  ASSERT_EQ(r.info.status, Status::Success) << r.info.message;
   const double exact = (1 + 3 * mu) / (1 - mu);
   EXPECT_NEAR(r.q_over_p, exact, 1e-6 * exact) << "mu " << mu;
   EXPECT_GE(r.upper_bound, exact - 1e-9);
@@ -56,8 +56,8 @@ TEST(Capacity, SimpleCubicIsUnbounded) {
   cs.max_iter = 3000;
   RigidCapacity cap(cs);
   const CapacityResult& r = cap.solve(net);
-  ASSERT_EQ(r.status, CapacityResult::Status::Unbounded)
-      << to_string(r.status) << ": " << r.message << ", q/P " << r.q_over_p << " after " << r.iterations;
+  ASSERT_EQ(r.info.status, Status::Unbounded)
+      << to_string(r.info.status) << ": " << r.info.message << ", q/P " << r.q_over_p << " after " << r.info.iterations;
   EXPECT_GE(r.q_over_p, 1e3 * (1 - 1e-6));
   EXPECT_FALSE(std::isfinite(r.upper_bound));
 }
@@ -67,7 +67,7 @@ TEST(Capacity, PackingIsCertified) {
   const State s = read_state(std::string(QG_DATA_DIR) + "/packings/mu03-250.state");
   RigidCapacity cap;
   const CapacityResult& r = cap.solve(extract_network(s));
-  ASSERT_EQ(r.status, CapacityResult::Status::Success) << r.message;
+  ASSERT_EQ(r.info.status, Status::Success) << r.info.message;
   EXPECT_GT(r.q_over_p, 0.2);
   EXPECT_LT(r.force_residual, 1e-10);
   EXPECT_LT(r.torque_residual, 1e-10);
@@ -85,8 +85,8 @@ TEST(Capacity, ReportsEveryIpoptIteration) {
   cs.progress = [&](const Progress& p) { reports.push_back(p); };
   RigidCapacity cap(cs);
   const CapacityResult& r = cap.solve(net);
-  ASSERT_EQ(r.status, CapacityResult::Status::Success) << r.message;
-  ASSERT_EQ(reports.size(), static_cast<std::size_t>(r.iterations) + 1);
+  ASSERT_EQ(r.info.status, Status::Success) << r.info.message;
+  ASSERT_EQ(reports.size(), static_cast<std::size_t>(r.info.iterations) + 1);
   for (std::size_t k = 0; k < reports.size(); ++k) {
     EXPECT_EQ(reports[k].done, static_cast<long>(k));
     EXPECT_EQ(reports[k].total, cs.max_iter);

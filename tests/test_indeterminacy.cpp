@@ -29,7 +29,7 @@ namespace {
 IndeterminacyCounts counts_of(const Network& net, const std::vector<Vec3>& slip = {}) {
   ForceIndeterminacy fi;
   fi.compute(net, slip);
-  EXPECT_EQ(fi.info(), ForceIndeterminacy::Info::Success) << fi.message();
+  EXPECT_TRUE(fi.info().ok()) << fi.info().message;
   const IndeterminacyCounts& c = fi.counts();
   EXPECT_EQ(c.h - c.k, c.unknowns - c.dofs);  // exact, whatever the rank
   return c;
@@ -276,7 +276,7 @@ TEST(Indeterminacy, ReportsProgressAroundTheRank) {
   is.progress = [&](const Progress& p) { reports.push_back(p); };
   ForceIndeterminacy fi(is);
   fi.compute(net);
-  ASSERT_EQ(fi.info(), ForceIndeterminacy::Info::Success);
+  ASSERT_TRUE(fi.info().ok()) << fi.info().message;
   ASSERT_EQ(reports.size(), 2u);
   EXPECT_EQ(std::string(reports[0].stage), "rank");
   EXPECT_EQ(reports[0].done, 0);

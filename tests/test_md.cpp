@@ -143,7 +143,7 @@ State compressed(std::size_t n, double P, double mu, std::uint64_t seed) {
   run.max_steps = 2'000'000;
   run.progress_seconds = 0;
   const auto result = md::compress_isotropic(s, P, set, run);
-  EXPECT_TRUE(result.run.equilibrium);
+  EXPECT_TRUE(result.info.ok()) << result.info.message;
   return s;
 }
 
@@ -169,7 +169,7 @@ TEST(Engine, AnisotropicStressTargets) {
   md::RunOptions run;
   run.max_steps = 1'000'000;
   run.progress_seconds = 0;
-  ASSERT_TRUE(md::run_to_equilibrium(e, run).equilibrium);
+  ASSERT_TRUE(md::run_to_equilibrium(e, run).info.ok());
   const Mat3 sigma = e.stress();
   EXPECT_NEAR(sigma(0, 0), 150e3, 1e-4 * 150e3);
   EXPECT_NEAR(sigma(1, 1), 100e3, 1e-4 * 150e3);

@@ -314,7 +314,7 @@ TEST(UnequalPair, RockSaltLatticeModuliFollowFromRStar) {
   set.condensation.regularization = 1e-10;
   statics::ModuliSolver solver(set);
   solver.compute(s);
-  ASSERT_EQ(solver.info(), Eigen::Success);
+  ASSERT_TRUE(solver.info().ok()) << solver.info().message;
   const statics::ModuliResult& m = solver.result();
   const double c11 = kn / sp, c44 = kt / (2 * sp);
   for (int a = 0; a < 3; ++a) {

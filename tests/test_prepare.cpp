@@ -82,6 +82,10 @@ TEST(Prepare, SameSeedGivesTheSameState) {
   // A second call finds the state on disk and reuses it.
   const auto again = md::prepare(o);
   EXPECT_TRUE(again.at(0).reused);
+  EXPECT_TRUE(first[0].info.ok()) << first[0].info.message;
+  EXPECT_GT(first[0].info.iterations, 0);
+  EXPECT_TRUE(again[0].info.ok());
+  EXPECT_EQ(again[0].info.iterations, 0);  // read back, not run
 }
 
 // A stage whose budget runs out is kept under a name that says so, and the next call resumes it.
@@ -91,6 +95,9 @@ TEST(Prepare, UnfinishedStageIsKeptAndResumed) {
   const auto cut = md::prepare(o);
   ASSERT_EQ(cut.size(), 1u);
   EXPECT_FALSE(cut[0].equilibrium);
+  EXPECT_EQ(cut[0].info.status, Status::BudgetExhausted) << cut[0].info.message;
+  EXPECT_FALSE(cut[0].info.message.empty());
+  EXPECT_EQ(cut[0].info.iterations, 2000);
   EXPECT_NE(cut[0].file.find(".unfinished.state"), std::string::npos);
   EXPECT_TRUE(fs::exists(cut[0].file));
   const std::string final_path = (fs::path(o.out_dir) / md::state_file_name('A', 9, 100e3)).string();

@@ -34,7 +34,7 @@ ModuliResult moduli_of(const State& s, double regularization = 1e-10) {
   set.condensation.regularization = regularization;
   ModuliSolver solver(set);
   solver.compute(s);
-  EXPECT_EQ(solver.info(), Eigen::Success);
+  EXPECT_TRUE(solver.info().ok()) << solver.info().message;
   return solver.result();
 }
 
@@ -202,7 +202,7 @@ TEST(StaticsModuli, FirstColumnAgreesWithMdRelaxation) {
   ms.strains = StrainDofs::Diagonal;
   ModuliSolver solver(ms);
   solver.compute(s);
-  ASSERT_EQ(solver.info(), Eigen::Success);
+  ASSERT_TRUE(solver.info().ok()) << solver.info().message;
   const Eigen::MatrixXd& C = solver.result().C;
   const double e = 1e-6;  // central difference: the initial imbalance and the quadratic terms cancel
   const Mat3 sp = md_relaxed_stress(s, e), sm = md_relaxed_stress(s, -e);

@@ -283,7 +283,7 @@ TEST(StaticsPath, InitialSlopeOfAPackingEqualsItsYoungModulus) {
   ms.strains = StrainDofs::Diagonal;
   ModuliSolver mod(ms);
   mod.compute(s);
-  ASSERT_EQ(mod.info(), Eigen::Success);
+  ASSERT_TRUE(mod.info().ok()) << mod.info().message;
   PathSettings set;
   set.q_max = 0.01;
   set.dq = 0.005;

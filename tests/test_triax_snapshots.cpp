@@ -65,7 +65,7 @@ TEST(TriaxSnapshots, ReversalAndPathSnapshotsMatchTheirRows) {
     saved.push_back({st, snap, row});
   };
   const auto r = md::run_triaxial(s, o);
-  ASSERT_EQ(r.end_reason, "q_back_to_zero");
+  ASSERT_EQ(r.end, md::TriaxialEnd::QBackToZero);
 
   int reversals = 0, path = 0;
   double travelled = 0;

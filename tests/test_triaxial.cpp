@@ -31,7 +31,10 @@ md::TriaxialOptions short_test(double strain_max) {
 TEST(Triaxial, LateralStressesHeldAtP) {
   State s = shipped_a();
   const auto r = md::run_triaxial(s, short_test(5e-4));
-  ASSERT_EQ(r.end_reason, "strain_max");
+  ASSERT_EQ(r.end, md::TriaxialEnd::StrainMax);
+  EXPECT_TRUE(r.info.ok()) << r.info.message;
+  EXPECT_EQ(r.info.iterations, r.steps);
+  EXPECT_GT(r.info.iterations, 0);
   double max_err = 0, max_q = 0;
   for (const auto& row : r.rows) {
     max_err = std::max({max_err, std::abs(row.sigma2 / r.pressure - 1), std::abs(row.sigma3 / r.pressure - 1)});
@@ -66,7 +69,7 @@ TEST(Triaxial, ReversalFlipsTheStrainDirection) {
   auto o = short_test(1e-3);
   o.reverse_at = {3e-4};
   const auto r = md::run_triaxial(s, o);
-  EXPECT_EQ(r.end_reason, "q_back_to_zero");
+  EXPECT_EQ(r.end, md::TriaxialEnd::QBackToZero);
   int sign_errors = 0, unloading_rows = 0;
   for (std::size_t k = 1; k < r.rows.size(); ++k) {
     const double de = r.rows[k].eps_a - r.rows[k - 1].eps_a;
@@ -137,7 +140,9 @@ TEST(Triaxial, LostSampleStopsTheTestAndKeepsThePeakReachedBefore) {
   md::TriaxialOptions o = short_test(3e-3);
   State s = c;
   const md::TriaxialResult r = md::run_triaxial(s, o, ncc);
-  ASSERT_EQ(r.end_reason, "sample_lost");
+  ASSERT_EQ(r.end, md::TriaxialEnd::SampleLost);
+  EXPECT_EQ(r.info.status, Status::Rejected);
+  EXPECT_EQ(r.info.message, r.lost_reason);
   EXPECT_FALSE(r.lost_reason.empty());
   ASSERT_GT(r.held_rows, 10u);
   ASSERT_LT(r.held_rows, r.rows.size() + 1);
@@ -156,6 +161,6 @@ TEST(Triaxial, LostSampleStopsTheTestAndKeepsThePeakReachedBefore) {
   o.min_coordination = 0;
   State t = c;
   const md::TriaxialResult u = md::run_triaxial(t, o, ncc);
-  EXPECT_EQ(u.end_reason, "strain_max");
+  EXPECT_EQ(u.end, md::TriaxialEnd::StrainMax);
   EXPECT_GT(u.summary()["max_lateral_stress_error_over_P"].get<double>(), 0.5);
 }

@@ -60,7 +60,7 @@ json analyse(const std::string& path, const std::string& statuses, const Indeter
   is.progress = progress;
   ForceIndeterminacy fi(is);
   fi.compute(net, slip);
-  if (fi.info() != ForceIndeterminacy::Info::Success) throw Error(path + ": " + fi.message());
+  if (!fi.info().ok()) throw Error(path + ": " + fi.info().message);
   const Coordination z = coordination(s);
   json j = to_json(fi.counts());
   j["state"] = path;
@@ -78,7 +78,7 @@ json analyse(const std::string& path, const std::string& statuses, const Indeter
     bs.progress = progress;
     AdmissibleBoundaryDistance bd(bs);
     bd.compute(net, slip);
-    if (bd.info() != AdmissibleBoundaryDistance::Info::Success) throw Error(path + ": boundary distance: " + bd.message());
+    if (!bd.info().ok()) throw Error(path + ": boundary distance: " + bd.info().message);
     json b = to_json(bd.result());
     const auto& r = bd.result();
     if (r.argmin >= 0) {
@@ -275,18 +275,18 @@ Command add_capacity_command(CLI::App& app) {
             if (a->as_json) {
               std::cout << j.dump(2) << '\n';
             } else {
-              std::printf("%s: %s (%s)\n", a->state.c_str(), to_string(r.status), r.message.c_str());
-              std::printf("  P %.6g Pa  q/P %.8f  (dual bound %.8f)  %d iterations, %.2f s\n", r.pressure, r.q_over_p,
-                          r.upper_bound, r.iterations, r.seconds);
+              std::printf("%s: %s (%s)\n", a->state.c_str(), capacity_status(r.info.status), r.info.message.c_str());
+              std::printf("  P %.6g Pa  q/P %.8f  (dual bound %.8f)  %ld iterations, %.2f s\n", r.pressure, r.q_over_p,
+                          r.upper_bound, r.info.iterations, r.info.seconds);
               std::printf("  checks: force %.2e P d^2  torque %.2e P d^3  lateral stress %.2e P  cone %.2e <FN>  "
                           "dual repair %.2e\n",
                           r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation, r.dual_repair);
               std::printf("  critical contacts: %d at the Coulomb limit, %d opening\n", r.sliding_critical,
                           r.opening_critical);
             }
-            if (r.status == CapacityResult::Status::Success) return 0;
-            if (r.status == CapacityResult::Status::Unbounded) return 0;
-            throw Error("capacity: " + std::string(to_string(r.status)) + ": " + r.message);
+            if (r.info.status == Status::Success) return 0;
+            if (r.info.status == Status::Unbounded) return 0;
+            throw Error("capacity: " + std::string(capacity_status(r.info.status)) + ": " + r.info.message);
           }};
 }
 

@@ -46,24 +46,24 @@ int compress_and_save(State& state, const CompressArgs& a, const std::string& ou
   const auto result = md::compress_isotropic(state, a.pressure, settings, run);
   const fs::path path(out);
   const std::string stem = (path.parent_path() / path.stem()).string();
-  const bool ok = result.run.equilibrium;
+  const bool ok = result.info.ok();
   const std::string state_path = ok ? out : stem + ".unfinished" + path.extension().string();
   write_state(state, state_path);
   md::write_history_csv(result.history, stem + ".history.csv");
   json summary = describe(state);
   summary["equilibrium"] = ok;
-  summary["stopped_by_signal"] = result.run.stopped;
-  summary["steps"] = result.steps;
-  summary["wall_seconds"] = result.wall_seconds;
+  summary["stopped_by_signal"] = result.info.status == Status::Stopped;
+  summary["steps"] = result.info.iterations;
+  summary["wall_seconds"] = result.info.seconds;
   summary["state_file"] = state_path;
-  const auto& e = result.run.last.equilibrium;
+  const auto& e = result.last.equilibrium;
   summary["equilibrium_criteria"] = {{"force", e.force},     {"torque", e.torque},
                                      {"kinetic", e.kinetic}, {"stress", e.stress},
                                      {"force_tol", e.force_tol}, {"kinetic_tol", e.kinetic_tol}};
   write_file_atomic(stem + ".summary.json", [&](std::ostream& o) { o << summary.dump(2) << '\n'; });
   std::fprintf(stderr, "%s after %ld steps (%.1f s): wrote %s\n",
-               ok ? "equilibrium" : (result.run.stopped ? "stopped" : "step budget exhausted, NOT in equilibrium"),
-               result.steps, result.wall_seconds, state_path.c_str());
+               ok ? "equilibrium" : (result.info.status == Status::Stopped ? "stopped" : "step budget exhausted, NOT in equilibrium"),
+               result.info.iterations, result.info.seconds, state_path.c_str());
   return ok ? 0 : 2;
 }
 
@@ -129,7 +129,7 @@ json prepared_to_json(char protocol, std::uint64_t seed, const md::PreparedState
           {"rattler_fraction", st["coordination"]["rattler_fraction"]}, {"pressure", P},
           {"kappa", st["kappa"]}, {"kappa_paper", st["kappa_paper"]}, {"residuals", st["residuals"]},
           {"sizes", st["sizes"]}, {"size_classes", st["coordination"]["size_classes"]},
-          {"steps", r.steps}, {"wall_seconds", r.wall_seconds}};
+          {"steps", r.info.iterations}, {"wall_seconds", r.info.seconds}};
 }
 
 int run_prepare(const std::string& protocol, std::size_t grains, const std::string& seeds,

@@ -171,7 +171,7 @@ int run_triax_scene(const Scene& scene) {
       test.inertia = run.inertia;
       test.pressure = 0;
       const md::TriaxialResult r = md::run_triaxial(state, test, settings);
-      if (r.end_reason == "stopped") break;
+      if (r.end == md::TriaxialEnd::Stopped) break;
       summary = r.summary();
       summary["state"] = state_file;
       summary["grains"] = state.grains.size();
@@ -224,7 +224,7 @@ int run_static_vs_md_scene(const Scene& scene) {
   ms.strains = statics::StrainDofs::Diagonal;
   statics::ModuliSolver moduli(ms);
   moduli.compute(initial);
-  if (moduli.info() != Eigen::Success) throw Error("moduli: the condensation failed on " + state_file);
+  if (!moduli.info().ok()) throw Error("moduli: the condensation failed on " + state_file);
   const double E_m = moduli.result().exact.E_m;
 
   statics::PathSettings ps;

@@ -72,7 +72,7 @@ Command add_moduli_command(CLI::App& app) {
             set.condensation.regularization = a->regularization;
             statics::ModuliSolver solver(set);
             solver.compute(s);
-            if (solver.info() != Eigen::Success)
+            if (!solver.info().ok())
               throw Error("moduli: the grain stiffness could not be factored or condensed (residual " +
                           std::to_string(solver.result().residual) + "): the network has a mechanism the regularization does not absorb");
             if (a->as_json)

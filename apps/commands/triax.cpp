@@ -156,12 +156,12 @@ int run_triax(const TriaxArgs& a) {
   write_file_atomic(stem + ".summary.json", [&](std::ostream& o) { o << summary.dump(2) << '\n'; });
   if (!a.state_out.empty()) write_state(state, a.state_out);
   std::fprintf(stderr, "triax: %s after %ld steps (%.1f s); peak q/P %.4f at eps_a %.4g; wrote %s\n",
-               r.end_reason.c_str(), r.steps, r.wall_seconds, summary["peak_q_over_P"].get<double>(),
+               md::to_string(r.end), r.steps, r.wall_seconds, summary["peak_q_over_P"].get<double>(),
                summary["eps_a_at_peak"].get<double>(), a.out.c_str());
   if (!r.lost_reason.empty())
     std::fprintf(stderr, "triax: stopped: %s; the peak is the one reached while the sample was held\n",
                  r.lost_reason.c_str());
-  return r.end_reason == "strain_max" || r.end_reason == "q_back_to_zero" ? 0 : 2;
+  return r.end == md::TriaxialEnd::StrainMax || r.end == md::TriaxialEnd::QBackToZero ? 0 : 2;
 }
 
 }  // namespace

@@ -32,6 +32,7 @@ void write_path_csv(const statics::PathResult& r, const std::string& path) {
 nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings& s) {
   nlohmann::json j;
   j["end"] = statics::to_string(r.end);
+  j["status"] = to_string(r.info.status);
   j["reason"] = r.reason;
   j["reached_q_max"] = r.end == statics::PathEnd::ReachedQmax;
   j["q_over_P_end"] = r.q_end;

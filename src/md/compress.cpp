@@ -25,10 +25,12 @@ CompressResult compress_isotropic(State& state, double pressure, const Settings&
       engine.set_control_inertia(kSettleInertia);
     if (options.on_check) options.on_check(p);
   };
-  out.run = run_to_equilibrium(engine, run);
+  const RunResult r = run_to_equilibrium(engine, run);
   engine.write_back();
-  out.steps = engine.steps() - first;
-  out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.info = r.info;
+  out.last = r.last;
+  out.info.iterations = engine.steps() - first;
+  out.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

@@ -84,9 +84,8 @@ PreparedState run_stage(State& state, double pressure, double mu, const PrepareO
   const CompressResult r = compress_isotropic(state, pressure, o.md, run);
   state.material = o.material;  // what every state carries (SPEC §4)
   state.cell.L0 = state.cell.L;  // strains of later tests count from this state
-  out.equilibrium = r.run.equilibrium;
-  out.steps = r.steps;
-  out.wall_seconds = r.wall_seconds;
+  out.equilibrium = r.info.ok();
+  out.info = r.info;
   const fs::path p(path);
   out.file = out.equilibrium ? path : (p.parent_path() / (p.stem().string() + ".unfinished.state")).string();
   write_state(state, out.file);
@@ -169,6 +168,7 @@ std::vector<PreparedState> prepare(const PrepareOptions& o) {
       r.pressure = P;
       r.file = path;
       r.equilibrium = r.reused = true;
+      r.info = {Status::Success, "reused " + path};
       r.stats = describe(state);
       done.push_back(r);
       continue;

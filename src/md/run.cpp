@@ -40,12 +40,16 @@ RunResult run_to_equilibrium(Engine& engine, const RunOptions& options) {
     result.last = snapshot();
     if (options.on_check) options.on_check(result.last);
     if (result.last.equilibrium.ok()) {
-      result.equilibrium = true;
+      result.info = {Status::Success, "equilibrium"};
       break;
     }
-    if (engine.steps() - first_step >= options.max_steps) break;
+    if (engine.steps() - first_step >= options.max_steps) {
+      result.info = {Status::BudgetExhausted, "step budget exhausted (" + std::to_string(options.max_steps) +
+                                                  " steps), NOT in equilibrium"};
+      break;
+    }
     if (options.stop_requested && *options.stop_requested) {
-      result.stopped = true;
+      result.info = {Status::Stopped, "stopped"};
       break;
     }
     const auto now = clock::now();
@@ -56,6 +60,8 @@ RunResult run_to_equilibrium(Engine& engine, const RunOptions& options) {
     }
     engine.run(std::min(options.check_interval, options.max_steps - (engine.steps() - first_step)));
   }
+  result.info.iterations = result.last.steps - first_step;
+  result.info.seconds = result.last.wall_seconds;
   return result;
 }
 

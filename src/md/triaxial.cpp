@@ -11,6 +11,28 @@
 
 namespace qg::md {
 
+const char* to_string(TriaxialEnd e) {
+  switch (e) {
+    case TriaxialEnd::StrainMax: return "strain_max";
+    case TriaxialEnd::QBackToZero: return "q_back_to_zero";
+    case TriaxialEnd::MaxSteps: return "max_steps";
+    case TriaxialEnd::Stopped: return "stopped";
+    case TriaxialEnd::SampleLost: return "sample_lost";
+  }
+  return "?";
+}
+
+Status to_status(TriaxialEnd e) {
+  switch (e) {
+    case TriaxialEnd::StrainMax:
+    case TriaxialEnd::QBackToZero: return Status::Success;
+    case TriaxialEnd::MaxSteps: return Status::BudgetExhausted;
+    case TriaxialEnd::Stopped: return Status::Stopped;
+    case TriaxialEnd::SampleLost: return Status::Rejected;
+  }
+  return Status::InvalidInput;
+}
+
 double voigt_axis_modulus(const State& s, int a) {
   const HertzMindlin law = HertzMindlin::from(s.material);
   double sum = 0;
@@ -218,12 +240,14 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
                     out.rows.back());
     }
     const double q = s(0, 0) - 0.5 * (s(1, 1) + s(2, 2));
-    if (!out.lost_reason.empty()) out.end_reason = "sample_lost";
-    else if (br.direction > 0 && eps >= o.strain_max) out.end_reason = "strain_max";
-    else if (br.direction < 0 && q <= 0) out.end_reason = "q_back_to_zero";
-    else if (engine.steps() - first_step >= o.max_steps) out.end_reason = "max_steps";
-    else if (o.stop_requested && *o.stop_requested) out.end_reason = "stopped";
-    if (!out.end_reason.empty()) break;
+    bool ended = true;
+    if (!out.lost_reason.empty()) out.end = TriaxialEnd::SampleLost;
+    else if (br.direction > 0 && eps >= o.strain_max) out.end = TriaxialEnd::StrainMax;
+    else if (br.direction < 0 && q <= 0) out.end = TriaxialEnd::QBackToZero;
+    else if (engine.steps() - first_step >= o.max_steps) out.end = TriaxialEnd::MaxSteps;
+    else if (o.stop_requested && *o.stop_requested) out.end = TriaxialEnd::Stopped;
+    else ended = false;
+    if (ended) break;
     if (o.progress_seconds > 0 && (engine.steps() & 255) == 0) {
       const auto now = clock::now();
       if (std::chrono::duration<double>(now - last_report).count() >= o.progress_seconds) {
@@ -241,6 +265,8 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
   out.dt = engine.dt();
   out.contacts_created = static_cast<std::size_t>(engine.contacts_created());
   out.wall_seconds = std::chrono::duration<double>(clock::now() - start).count();
+  out.info = {to_status(out.end), out.lost_reason.empty() ? to_string(out.end) : out.lost_reason, out.steps,
+              out.wall_seconds};
   return out;
 }
 
@@ -296,7 +322,8 @@ double branch_tangent_modulus(const std::vector<TriaxialRow>& rows, int branch, 
 nlohmann::json TriaxialResult::summary() const {
   nlohmann::json j;
   j["pressure"] = pressure;
-  j["end_reason"] = end_reason;
+  j["end_reason"] = to_string(end);
+  j["status"] = to_string(info.status);
   j["lost_reason"] = lost_reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(lost_reason);
   j["steps"] = steps;
   j["wall_seconds"] = wall_seconds;

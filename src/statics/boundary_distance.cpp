@@ -249,7 +249,7 @@ AdmissibleBoundaryDistance::AdmissibleBoundaryDistance(const BoundaryDistanceSet
 AdmissibleBoundaryDistance::~AdmissibleBoundaryDistance() = default;
 
 AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& net, const std::vector<Vec3>& slip) {
-  info_ = Info::NotComputed;
+  info_ = SolverInfo{};
   result_ = {};
   factor_ = std::make_unique<BoundaryFactor>();
   BoundaryFactor& F = *factor_;
@@ -262,9 +262,10 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
   if (settings_.progress) settings_.progress(Progress{"boundary distance: QR", 0, 1, 0, 0});
   detail::CholmodCommon common;
   std::vector<SuiteSparse_long> order;
-  if (!strain_last_order(F.Aw, net.dofs.grain_dofs(), common, order, message_) ||
-      !factor_transpose(F, order, settings_.rank_tolerance, common, message_)) {
-    info_ = Info::NumericalIssue;
+  if (!strain_last_order(F.Aw, net.dofs.grain_dofs(), common, order, info_.message) ||
+      !factor_transpose(F, order, settings_.rank_tolerance, common, info_.message)) {
+    info_.status = Status::NumericalIssue;
+    info_.seconds = seconds_since(t0);
     return *this;
   }
   res.rank = F.r;
@@ -311,13 +312,14 @@ AdmissibleBoundaryDistance& AdmissibleBoundaryDistance::compute(const Network& n
   res.seconds_blocks = seconds_since(t1);
   res.factor_nonzeros = static_cast<long>(F.L.nonZeros());
   res.mean_reach = res.contacts.empty() ? 0 : double(reach_total) / double(res.contacts.size());
-  info_ = Info::Success;
-  message_.clear();
+  info_ = {Status::Success,
+           "evaluated " + std::to_string(res.contacts.size()) + " of " + std::to_string(res.carrying) + " contacts",
+           static_cast<long>(res.contacts.size()), seconds_since(t0)};
   return *this;
 }
 
 Eigen::VectorXd AdmissibleBoundaryDistance::minimizing_self_stress(int k) const {
-  if (!factor_ || info_ != Info::Success) throw Error("minimizing_self_stress: nothing computed");
+  if (!factor_ || !info_.ok()) throw Error("minimizing_self_stress: nothing computed");
   const ContactBoundaryDistance& cd = result_.contacts.at(static_cast<std::size_t>(k));
   const BoundaryFactor& F = *factor_;
   const int n = static_cast<int>(F.Aw.cols());

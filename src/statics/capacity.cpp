@@ -12,14 +12,13 @@
 
 namespace qg::statics {
 
-const char* to_string(CapacityResult::Status s) {
+const char* capacity_status(Status s) {
   switch (s) {
-    case CapacityResult::Status::Success: return "success";
-    case CapacityResult::Status::SolverFailed: return "solver failed";
-    case CapacityResult::Status::CertificateRejected: return "certificate rejected";
-    case CapacityResult::Status::Unbounded: return "unbounded";
+    case Status::Success: return "success";
+    case Status::Unbounded: return "unbounded";
+    case Status::Rejected: return "certificate rejected";
+    default: return "solver failed";
   }
-  return "?";
 }
 
 namespace {
@@ -387,47 +386,47 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("capacity: Ipopt failed to initialize");
   Ipopt::SmartPtr<Ipopt::TNLP> nlp = new CapacityNlp(p);
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(nlp);
-  r.iterations = IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : -1;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.info.iterations = IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : -1;
+  r.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.upper_bound = INFINITY;
   if (p.x.empty()) {
-    r.status = CapacityResult::Status::SolverFailed;
-    r.message = "Ipopt returned no point (status " + std::to_string(static_cast<int>(st)) + ")";
+    r.info.status = Status::NumericalIssue;
+    r.info.message = "Ipopt returned no point (status " + std::to_string(static_cast<int>(st)) + ")";
     return r;
   }
   pull_inside_cones(p, p.x);
   check_primal(net, u, p.x, F0, r.pressure, settings_.critical_tol, r);
   if (p.x.back() >= kTMax * (1 - 1e-6)) {
-    r.status = CapacityResult::Status::Unbounded;
-    r.message = "q/P reached the bound " + std::to_string(kTMax) + ": the network carries any deviator";
+    r.info.status = Status::Unbounded;
+    r.info.message = "q/P reached the bound " + std::to_string(kTMax) + ": the network carries any deviator";
     return r;
   }
   if (st != Ipopt::Solve_Succeeded && st != Ipopt::Solved_To_Acceptable_Level) {
-    r.status = CapacityResult::Status::SolverFailed;
-    r.message = "Ipopt status " + std::to_string(static_cast<int>(st));
+    r.info.status = st == Ipopt::Maximum_Iterations_Exceeded ? Status::BudgetExhausted : Status::NotConverged;
+    r.info.message = "Ipopt status " + std::to_string(static_cast<int>(st));
     return r;
   }
   r.upper_bound = dual_bound(p, net, u, r.dual_repair);
   const double tol = settings_.certificate_tol;
   const double worst = std::max({r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation, r.sign_violation});
   if (!(worst <= tol)) {
-    r.status = CapacityResult::Status::CertificateRejected;
-    r.message = "the force state violates equilibrium or the cones by " + std::to_string(worst);
+    r.info.status = Status::Rejected;
+    r.info.message = "the force state violates equilibrium or the cones by " + std::to_string(worst);
     return r;
   }
   if (!(r.upper_bound >= r.q_over_p - tol)) {
-    r.status = CapacityResult::Status::CertificateRejected;
-    r.message = "dual bound " + std::to_string(r.upper_bound) + " below the primal value";
+    r.info.status = Status::Rejected;
+    r.info.message = "dual bound " + std::to_string(r.upper_bound) + " below the primal value";
     return r;
   }
-  r.status = CapacityResult::Status::Success;
-  r.message = st == Ipopt::Solve_Succeeded ? "optimal" : "acceptable";
+  r.info.status = Status::Success;
+  r.info.message = st == Ipopt::Solve_Succeeded ? "optimal" : "acceptable";
   return r;
 }
 
 nlohmann::json to_json(const CapacityResult& r, bool with_contacts) {
-  nlohmann::json j{{"status", to_string(r.status)},
-                   {"message", r.message},
+  nlohmann::json j{{"status", capacity_status(r.info.status)},
+                   {"message", r.info.message},
                    {"pressure", r.pressure},
                    {"q_over_p", r.q_over_p},
                    {"upper_bound", std::isfinite(r.upper_bound) ? nlohmann::json(r.upper_bound) : nlohmann::json(nullptr)},
@@ -440,8 +439,8 @@ nlohmann::json to_json(const CapacityResult& r, bool with_contacts) {
                      {"negative_fn_over_mean_fn", r.sign_violation},
                      {"dual_repair", r.dual_repair}}},
                    {"critical", {{"sliding", r.sliding_critical}, {"opening", r.opening_critical}}},
-                   {"iterations", r.iterations},
-                   {"seconds", r.seconds}};
+                   {"iterations", r.info.iterations},
+                   {"seconds", r.info.seconds}};
   if (with_contacts) {
     nlohmann::json list = nlohmann::json::array();
     for (const auto& c : r.critical) list.push_back({{"contact", c.state_index}, {"kind", c.opening ? "opening" : "sliding"}});

@@ -2,6 +2,7 @@
 // the norms used to judge it.
 #include "quasigran/statics/condensation.hpp"
 
+#include <chrono>
 #include <cmath>
 
 namespace qg::statics {
@@ -25,6 +26,15 @@ GrainCondensation::GrainCondensation(GrainCondensation&&) noexcept = default;
 GrainCondensation& GrainCondensation::operator=(GrainCondensation&&) noexcept = default;
 
 GrainCondensation& GrainCondensation::compute(const SparseMatrix& K, int grain_dofs) {
+  const auto t0 = std::chrono::steady_clock::now();
+  info_ = SolverInfo{};
+  if (K.rows() != K.cols() || grain_dofs < 0 || grain_dofs > K.cols()) {
+    info_ = {Status::InvalidInput,
+             "condensation: a square K with 0 <= grain_dofs <= " + std::to_string(K.cols()) + " expected (K is " +
+                 std::to_string(K.rows()) + " x " + std::to_string(K.cols()) + ", grain_dofs " +
+                 std::to_string(grain_dofs) + ")"};
+    return *this;
+  }
   const int g = grain_dofs, ne = static_cast<int>(K.cols()) - g;
   const SparseMatrix Kgg = K.topLeftCorner(g, g);
   const Eigen::MatrixXd Kge = Eigen::MatrixXd(K.topRightCorner(g, ne));
@@ -37,8 +47,12 @@ GrainCondensation& GrainCondensation::compute(const SparseMatrix& K, int grain_d
   factor_ = std::make_unique<Factor>();
   factor_->setShift(shift_);
   factor_->compute(Kgg);
-  info_ = factor_->info();
-  if (info_ != Eigen::Success) return *this;
+  if (factor_->info() != Eigen::Success) {
+    info_ = {Status::NumericalIssue, "condensation: CHOLMOD could not factor the shifted grain block K_gg + s I "
+                                     "(not positive definite)"};
+    info_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return *this;
+  }
   // Scale of K_ge: sqrt(tr K_gg tr K_ee) bounds it (Cauchy-Schwarz on the PSD K). Not |K_ge|
   // itself, which is round-off when the affine field is already in equilibrium (lattices).
   double tr_ee = 0;
@@ -77,6 +91,8 @@ GrainCondensation& GrainCondensation::compute(const SparseMatrix& K, int grain_d
   }
   residual_ = ref > 0 ? worst / ref : 0.0;
   S_ = Kee + Kge.transpose().lazyProduct(X_);  // lazy: ne x ne is tiny, and no gemm kernel
+  info_ = {Status::Success, "condensed", refinements_,
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
   return *this;
 }
 

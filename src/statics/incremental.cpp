@@ -40,6 +40,19 @@ const char* to_string(PathEnd e) {
   return "?";
 }
 
+Status to_status(PathEnd e) {
+  switch (e) {
+    case PathEnd::ReachedQmax:
+    case PathEnd::LimitLoad: return Status::Success;
+    case PathEnd::NoEquilibrium: return Status::NotConverged;
+    case PathEnd::Singular: return Status::NumericalIssue;
+    case PathEnd::VerificationFailed: return Status::Rejected;
+    case PathEnd::MaxIncrements: return Status::BudgetExhausted;
+    case PathEnd::Stopped: return Status::Stopped;
+  }
+  return Status::InvalidInput;
+}
+
 namespace {
 
 // The network and the contact histories at the last accepted increment.
@@ -567,7 +580,7 @@ TurningPoint turning_point(const State& s, const std::vector<IncrementRecord>& r
   ms.strains = StrainDofs::Diagonal;
   ModuliSolver m(ms);
   m.compute(touching);
-  tp.E_m = m.info() == Eigen::Success && m.result().exact.defined ? m.result().exact.E_m
+  tp.E_m = m.info().ok() && m.result().exact.defined ? m.result().exact.E_m
                                                                    : std::numeric_limits<double>::quiet_NaN();
   return tp;
 }
@@ -644,11 +657,11 @@ FailureCertificate certify_failure(const State& last, double P, double q_failed,
   RigidCapacity cap(cs);
   const CapacityResult& c = cap.solve(extract_network(last));
   f.checked = true;
-  f.status = to_string(c.status);
+  f.status = capacity_status(c.info.status);
   f.q_over_P = c.q_over_p;
   f.upper_bound = c.upper_bound;
-  if (c.status != CapacityResult::Status::Success) {
-    f.verdict = "capacity not certified: " + c.message;
+  if (!c.info.ok()) {
+    f.verdict = "capacity not certified: " + c.info.message;
   } else if (q_failed >= c.upper_bound - 1e-3) {
     f.at_capacity = true;
     f.verdict = "at the rigid capacity of the network: the end of regime I";
@@ -1143,6 +1156,7 @@ PathResult PathRunner::finish(std::clock_t c0) {
   out_.final_state = last;
   out_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
   out_.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  out_.info = {to_status(out_.end), out_.reason, static_cast<long>(out_.records.size()) - 1, out_.seconds};
   solver_->add_totals(out_);
   return std::move(out_);
 }

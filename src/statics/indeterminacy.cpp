@@ -38,7 +38,7 @@ int free_spin_count(const Network& net) {
 }
 
 ForceIndeterminacy& ForceIndeterminacy::compute(const Network& net, const std::vector<Vec3>& slip) {
-  info_ = Info::NotComputed;
+  info_ = SolverInfo{};
   counts_ = {};
   IndeterminacyCounts& c = counts_;
   c.grains = net.dofs.active;
@@ -54,11 +54,12 @@ ForceIndeterminacy& ForceIndeterminacy::compute(const Network& net, const std::v
   try {
     c.rank = sparse_rank(A, settings_.rank_tolerance, &c.tolerance);
   } catch (const Error& e) {
-    info_ = Info::NumericalIssue;
-    message_ = e.what();
+    info_ = {Status::NumericalIssue, e.what(), 0,
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
     return *this;
   }
   c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  info_.seconds = c.seconds;
   if (settings_.progress) settings_.progress(Progress{"rank", 1, 1, double(c.rank), c.seconds});
   c.h = c.unknowns - c.rank;
   c.k = c.dofs - c.rank;
@@ -67,13 +68,14 @@ ForceIndeterminacy& ForceIndeterminacy::compute(const Network& net, const std::v
   // The trivial mechanisms exist whatever the forces: fewer mechanisms than them means the
   // rank is overestimated (too small a tolerance).
   if (c.k < c.trivial()) {
-    info_ = Info::NumericalIssue;
-    message_ = "rank " + std::to_string(c.rank) + " leaves fewer mechanisms (" + std::to_string(c.k) +
+    info_.status = Status::NumericalIssue;
+    info_.message = "rank " + std::to_string(c.rank) + " leaves fewer mechanisms (" + std::to_string(c.k) +
                ") than the trivial ones (" + std::to_string(c.trivial()) + ")";
     return *this;
   }
-  info_ = Info::Success;
-  message_.clear();
+  info_.status = Status::Success;
+  info_.message = "rank " + std::to_string(c.rank) + " of " + std::to_string(c.dofs) + " x " +
+                  std::to_string(c.unknowns);
   return *this;
 }
 

@@ -71,6 +71,7 @@ EngineeringModuli engineering_moduli(const Eigen::MatrixXd& C) {
 ModuliSolver& ModuliSolver::compute(const State& state) {
   auto t0 = std::chrono::steady_clock::now();
   result_ = ModuliResult{};
+  info_ = SolverInfo{};
   ModuliResult& r = result_;
   NetworkSettings ns;
   ns.strains = settings_.strains;
@@ -94,11 +95,17 @@ ModuliSolver& ModuliSolver::compute(const State& state) {
   cond.compute(st.K, net.dofs.grain_dofs());
   r.seconds_factor = seconds_since(t0);
   info_ = cond.info();
-  if (info_ != Eigen::Success) return *this;
+  info_.message = "moduli: " + info_.message;
+  info_.seconds = r.seconds_assembly + r.seconds_factor;
+  if (!info_.ok()) return *this;
   r.residual = cond.residual();
   r.shift = cond.shift();
   if (!(r.residual <= settings_.residual_tol)) {
-    info_ = Eigen::NumericalIssue;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "moduli: condensation residual %.3g above the tolerance %.3g", r.residual,
+                  settings_.residual_tol);
+    info_.status = Status::NumericalIssue;
+    info_.message = buf;
     return *this;
   }
   const int g = net.dofs.grain_dofs(), ne = net.dofs.strains;
@@ -126,6 +133,7 @@ ModuliSolver& ModuliSolver::compute(const State& state) {
         r.mechanism_detail += buf;
       }
   }
+  info_.message = r.mechanism ? "moduli computed; " + r.mechanism_detail : "moduli computed";
   return *this;
 }
 

@@ -12,10 +12,10 @@ struct HistoryRow {
 };
 
 struct CompressResult {
-  RunResult run;
+  // As RunResult::info (Success: equilibrium), iterations: MD steps, seconds: the whole call.
+  SolverInfo info;
+  Progress last;                    // at the last equilibrium check
   std::vector<HistoryRow> history;  // one row per equilibrium check
-  double wall_seconds = 0;
-  long steps = 0;
 };
 
 // Drives every axis to `pressure` with the state's material (friction, damping) until

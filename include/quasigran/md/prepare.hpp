@@ -58,10 +58,10 @@ struct PrepareOptions {
 struct PreparedState {
   double pressure = 0;
   std::string file;          // the equilibrium state, or the .unfinished one
-  bool equilibrium = false;
+  bool equilibrium = false;  // file is the equilibrium state (info.ok())
   bool reused = false;       // found on disk from an earlier run
-  long steps = 0;
-  double wall_seconds = 0;
+  // The stage's compression (CompressResult::info); a reused stage: Success, 0 steps.
+  SolverInfo info;
   nlohmann::json stats;      // describe() of the state
 };
 

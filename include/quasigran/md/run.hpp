@@ -1,5 +1,6 @@
 #pragma once
 // Driving an engine: run until SPEC §3 equilibrium or a step budget, with progress reports.
+#include "quasigran/core/solver_info.hpp"
 #include "quasigran/md/engine.hpp"
 
 #include <atomic>
@@ -28,9 +29,10 @@ struct RunOptions {
 };
 
 struct RunResult {
-  bool equilibrium = false;
-  bool stopped = false;               // stop_requested was raised
-  Progress last;
+  // Success: SPEC §3 equilibrium reached; Stopped: stop_requested was raised; BudgetExhausted:
+  // max_steps run first. iterations: MD steps of this call; seconds: its wall time.
+  SolverInfo info;
+  Progress last;                      // at the last equilibrium check
 };
 
 RunResult run_to_equilibrium(Engine& engine, const RunOptions& options);

@@ -11,6 +11,7 @@
 // true one, so the loop is never faster than designed; w = bandwidth / tau, tau the time a
 // compression wave of that modulus takes to cross the cell. The bandwidth is a numerical parameter:
 // quasistatic results must not depend on it (docs/triaxial.md shows it).
+#include "quasigran/core/solver_info.hpp"
 #include "quasigran/md/engine.hpp"
 
 #include <atomic>
@@ -93,10 +94,22 @@ struct TriaxialRow {
   int branch;                       // 0 = first loading, 1 = first reversal, ...
 };
 
+// Where the test ended (TriaxialResult::end), and its Status (TriaxialResult::info.status):
+//   StrainMax ("strain_max": eps_a reached strain_max while loading) -> Success;
+//   QBackToZero ("q_back_to_zero": unloading brought q back to 0) -> Success;
+//   MaxSteps ("max_steps") -> BudgetExhausted; Stopped ("stopped": the stop flag) -> Stopped;
+//   SampleLost ("sample_lost": the sample could no longer be held, lost_reason) -> Rejected.
+enum class TriaxialEnd { StrainMax, QBackToZero, MaxSteps, Stopped, SampleLost };
+const char* to_string(TriaxialEnd e);  // the strings above (the summary's "end_reason")
+Status to_status(TriaxialEnd e);
+
 struct TriaxialResult {
   std::vector<TriaxialRow> rows;
-  std::string end_reason;           // "strain_max", "q_back_to_zero", "max_steps", "stopped", "sample_lost"
-  std::string lost_reason;          // why the sample was lost (end_reason "sample_lost")
+  TriaxialEnd end = TriaxialEnd::MaxSteps;
+  // status = to_status(end); message: to_string(end), or lost_reason when the sample was lost;
+  // iterations = steps, seconds = wall_seconds.
+  SolverInfo info;
+  std::string lost_reason;          // why the sample was lost (end SampleLost)
   std::size_t held_rows = 0;        // rows before the sample was lost (all of them otherwise)
   long steps = 0;
   double wall_seconds = 0, pressure = 0, dt = 0;

@@ -14,6 +14,7 @@
 //   an isotropic extension rate, which gives a rigorous upper bound on t (weak duality):
 //   lower_bound <= t* <= upper_bound.
 #include "quasigran/core/progress.hpp"
+#include "quasigran/core/solver_info.hpp"
 #include "quasigran/statics/network.hpp"
 
 #include <nlohmann/json.hpp>
@@ -40,9 +41,11 @@ struct CriticalContact {
 };
 
 struct CapacityResult {
-  enum class Status { Success, SolverFailed, CertificateRejected, Unbounded };
-  Status status = Status::SolverFailed;
-  std::string message;          // Ipopt's status, or what the check rejected
+  // Success (both certificates accepted); Unbounded (q/P reached the bound 1e3: the network
+  // carries any deviator); BudgetExhausted (Ipopt's max_iter); NotConverged or NumericalIssue
+  // (Ipopt failed otherwise; no point returned); Rejected (a certificate check refused Ipopt's
+  // answer). message: Ipopt's status, or what the check rejected. iterations: Ipopt's.
+  SolverInfo info;
   double pressure = 0;
   double q_over_p = 0;          // the verified primal value (lower bound)
   double upper_bound = 0;       // from the repaired dual certificate (inf when none)
@@ -50,13 +53,13 @@ struct CapacityResult {
   // max (|ft| - mu fn)^+ / <fn>, max (-fn)^+ / <fn>.
   double force_residual = 0, torque_residual = 0, stress_residual = 0, cone_violation = 0, sign_violation = 0;
   double dual_repair = 0;       // isotropic extension rate added to make the dual feasible
-  int iterations = 0;
-  double seconds = 0;
   std::vector<double> fn, ft1, ft2;  // per network contact (0 for open ones), physical units
   std::vector<CriticalContact> critical;
   int sliding_critical = 0, opening_critical = 0;
 };
-const char* to_string(CapacityResult::Status s);
+// The JSON "status" of a capacity result: "success", "unbounded", "certificate rejected", or
+// "solver failed" (budget exhausted, not converged, numerical issue).
+const char* capacity_status(Status s);
 nlohmann::json to_json(const CapacityResult& r, bool with_contacts);
 
 // OSQP-like: settings in, result out.

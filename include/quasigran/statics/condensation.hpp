@@ -21,6 +21,7 @@
 // residual |K_gg X + K_ge| (residual()).
 // A macroscopic mechanism (a strain mode the network does not resist) shows up as a zero
 // eigenvalue of S, not as a failed factorization.
+#include "quasigran/core/solver_info.hpp"
 #include "quasigran/statics/rigidity.hpp"
 
 #include <Eigen/CholmodSupport>
@@ -47,7 +48,10 @@ class GrainCondensation {
   // Factors K_gg (the leading grain_dofs x grain_dofs block, symmetric: its lower triangle is
   // read) and condenses the trailing block. K must be symmetric (the main term G^T k G).
   GrainCondensation& compute(const SparseMatrix& K, int grain_dofs);
-  Eigen::ComputationInfo info() const { return info_; }
+  // Success; NumericalIssue when CHOLMOD cannot factor the shifted K_gg (not positive
+  // definite); InvalidInput for a K that is not square or grain_dofs outside [0, K.cols()].
+  // iterations: the most CG refinements a column needed.
+  const SolverInfo& info() const { return info_; }
 
   // x solving (K_gg + s I) x = b on the grain DOFs.
   Eigen::MatrixXd solve(const Eigen::MatrixXd& b) const;
@@ -62,7 +66,7 @@ class GrainCondensation {
   using Factor = Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>;
   CondensationSettings settings_;
   std::unique_ptr<Factor> factor_;
-  Eigen::ComputationInfo info_ = Eigen::InvalidInput;
+  SolverInfo info_;
   Eigen::MatrixXd S_, X_;
   double residual_ = 0, shift_ = 0;
   int refinements_ = 0;

@@ -20,6 +20,7 @@
 // force and torque balance with qg::residuals, stresses with qg::contact_stress, FN >= 0,
 // |FT| <= mu FN, sliding contacts at the limit with FT opposing the increment of tangential
 // relative displacement (non-negative dissipation).
+#include "quasigran/core/solver_info.hpp"
 #include "quasigran/core/state.hpp"
 
 #include <atomic>
@@ -106,8 +107,13 @@ struct IncrementRecord {
 
 // LimitLoad: under stress control, q/P stopped growing (a peak or a plateau, found by the
 // strain-controlled increments that take over when a stress increment fails: StaticPath::run).
+// The path's physical end; PathResult::info.status is its Status (to_status):
+//   ReachedQmax, LimitLoad -> Success (the path found what the network does);
+//   NoEquilibrium -> NotConverged; Singular -> NumericalIssue; VerificationFailed -> Rejected;
+//   MaxIncrements -> BudgetExhausted; Stopped -> Stopped.
 enum class PathEnd { ReachedQmax, LimitLoad, NoEquilibrium, Singular, VerificationFailed, MaxIncrements, Stopped };
 const char* to_string(PathEnd e);
+Status to_status(PathEnd e);
 
 // Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the
 // network at the last accepted state (capacity.hpp), which tells the network's failure from the
@@ -136,6 +142,8 @@ struct PathResult {
   std::vector<TurningPoint> turns;
   PathEnd end = PathEnd::MaxIncrements;
   std::string reason;
+  // status = to_status(end), message = reason, iterations = accepted increments, seconds = wall time.
+  SolverInfo info;
   double q_end = 0;                      // q/P of the last accepted increment
   double q_peak = 0;                     // largest q/P along the path
   double takeover_q = -1;                // q/P where strain increments took over (-1: never)

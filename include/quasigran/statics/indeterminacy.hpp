@@ -20,6 +20,7 @@
 // Rows of A for torques and stresses are divided by the mean diameter so that all entries are
 // O(1): the rank tolerance then means the same thing in every row.
 #include "quasigran/core/progress.hpp"
+#include "quasigran/core/solver_info.hpp"
 #include "quasigran/statics/rigidity.hpp"
 
 #include <Eigen/Core>
@@ -71,18 +72,18 @@ nlohmann::json to_json(const IndeterminacyCounts& c);
 // Eigen-like solver object: compute(), then info() and counts().
 class ForceIndeterminacy {
  public:
-  enum class Info { Success, NotComputed, NumericalIssue };
   ForceIndeterminacy() = default;
   explicit ForceIndeterminacy(const IndeterminacySettings& s) : settings_(s) {}
   ForceIndeterminacy& compute(const Network& net, const std::vector<Vec3>& slip = {});
-  Info info() const { return info_; }
-  const std::string& message() const { return message_; }
+  // Success, or NumericalIssue (SuiteSparseQR failed, or the rank leaves fewer mechanisms than
+  // the trivial ones: too small a rank tolerance), with the message saying which.
+  // seconds: the factorization (IndeterminacyCounts::seconds); iterations: 0 (a direct method).
+  const SolverInfo& info() const { return info_; }
   const IndeterminacyCounts& counts() const { return counts_; }
 
  private:
   IndeterminacySettings settings_;
-  Info info_ = Info::NotComputed;
-  std::string message_;
+  SolverInfo info_;
   IndeterminacyCounts counts_;
 };
 
@@ -199,7 +200,6 @@ struct BoundaryFactor;  // the factorization kept for minimizing_self_stress
 
 class AdmissibleBoundaryDistance {
  public:
-  enum class Info { Success, NotComputed, NumericalIssue };
   AdmissibleBoundaryDistance();
   explicit AdmissibleBoundaryDistance(const BoundaryDistanceSettings& s);
   ~AdmissibleBoundaryDistance();
@@ -207,8 +207,9 @@ class AdmissibleBoundaryDistance {
   AdmissibleBoundaryDistance& operator=(const AdmissibleBoundaryDistance&) = delete;
   // The stored forces of net (fn, ft per contact) are f0.
   AdmissibleBoundaryDistance& compute(const Network& net, const std::vector<Vec3>& slip = {});
-  Info info() const { return info_; }
-  const std::string& message() const { return message_; }
+  // Success, or NumericalIssue (the ordering or the QR factorization failed), with the message
+  // saying which. iterations: the contacts evaluated; seconds: QR and contacts.
+  const SolverInfo& info() const { return info_; }
   const BoundaryDistanceResult& result() const { return result_; }
   // The least-norm self-stress d that takes contact entry k (index into result().contacts) to its
   // closest boundary point, as contact forces in G's row layout (fn, ft.t1, ft.t2 per contact, a
@@ -217,8 +218,7 @@ class AdmissibleBoundaryDistance {
 
  private:
   BoundaryDistanceSettings settings_;
-  Info info_ = Info::NotComputed;
-  std::string message_;
+  SolverInfo info_;
   BoundaryDistanceResult result_;
   std::unique_ptr<detail::BoundaryFactor> factor_;
 };

@@ -63,13 +63,15 @@ class ModuliSolver {
   explicit ModuliSolver(ModuliSettings settings = {}) : settings_(settings) {}
   // The state must carry the forces of an equilibrium (they give the network and the pressure).
   ModuliSolver& compute(const State& state);
-  // Success, or NumericalIssue (factorization failed or residual above residual_tol).
-  Eigen::ComputationInfo info() const { return info_; }
+  // Success (a macroscopic mechanism is a result: ModuliResult::mechanism), or NumericalIssue
+  // (the condensation failed or its residual is above residual_tol), with the message saying
+  // which; iterations: the condensation's CG refinements; seconds: assembly and condensation.
+  const SolverInfo& info() const { return info_; }
   const ModuliResult& result() const { return result_; }
 
  private:
   ModuliSettings settings_;
-  Eigen::ComputationInfo info_ = Eigen::InvalidInput;
+  SolverInfo info_;
   ModuliResult result_;
 };
 
