@@ -98,6 +98,12 @@ TEST(SolverInfo, ForceIndeterminacyAndBoundaryDistance) {
   EXPECT_TRUE(fi.info().ok()) << fi.info().message;
   EXPECT_FALSE(fi.info().message.empty());
   EXPECT_EQ(fi.info().seconds, fi.counts().seconds);
+  // A zero rank tolerance counts round-off as rank: fewer mechanisms than the trivial ones.
+  IndeterminacySettings zero;
+  zero.rank_tolerance = 0;
+  ForceIndeterminacy strict(zero);
+  strict.compute(net);
+  expect_failure(strict.info(), Status::NumericalIssue);
   AdmissibleBoundaryDistance bd;
   EXPECT_EQ(bd.info().status, Status::NotComputed);
   EXPECT_THROW(bd.minimizing_self_stress(0), Error);
