@@ -45,6 +45,7 @@ GrainCondensation& GrainCondensation::compute(const SparseMatrix& K, int grain_d
   shift_ = settings_.regularization * mean_diag;
 
   factor_ = std::make_unique<Factor>();
+  factor_->cholmod().print = 0;  // the library prints nothing: a failure is reported in info()
   factor_->setShift(shift_);
   factor_->compute(Kgg);
   if (factor_->info() != Eigen::Success) {
