@@ -58,7 +58,11 @@ endif()
 
 # --- library: one target, the folder layout is the architecture --------------
 file(GLOB_RECURSE QG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+# src/python/ holds the Python extension's bindings (built by src/python/CMakeLists.txt), not the library.
+list(FILTER QG_SOURCES EXCLUDE REGEX "/src/python/")
 add_library(quasigran_lib STATIC ${QG_SOURCES})
+# Linked into the Python extension module, a shared object.
+set_target_properties(quasigran_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(quasigran_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_options(quasigran_lib PRIVATE ${QG_WARNINGS})
 target_link_libraries(quasigran_lib PUBLIC Eigen3::Eigen SuiteSparse::SPQR SuiteSparse::UMFPACK
@@ -87,6 +91,9 @@ gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP
 
 # Command-line error handling: each bad input must fail with a message naming the problem.
 include(${PROJECT_SOURCE_DIR}/tests/cli_tests.cmake)
+
+# --- Python module `quasigran` (skipped with a message when pybind11 is absent) -
+add_subdirectory(src/python)
 
 # --- benchmarks --------------------------------------------------------------
 file(GLOB QG_BENCH CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)

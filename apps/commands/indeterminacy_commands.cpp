@@ -2,14 +2,11 @@
 // largest deviator it carries with rigid grains.
 #include "commands/command.hpp"
 #include "commands/progress.hpp"
-#include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
-#include "quasigran/statics/capacity.hpp"
-#include "quasigran/statics/indeterminacy.hpp"
+#include "quasigran/study/indeterminacy_jobs.hpp"
 
 #include <cstdio>
 #include <iostream>
-#include <map>
 #include <memory>
 
 namespace qg::cli {
@@ -18,19 +15,6 @@ using nlohmann::json;
 using namespace qg::statics;
 
 namespace {
-
-const std::map<std::string, StrainDofs> kStressRows{
-    {"none", StrainDofs::None}, {"diagonal", StrainDofs::Diagonal}, {"full", StrainDofs::Full}};
-
-struct IndeterminacyArgs {
-  std::vector<std::string> states, statuses;
-  std::string stress_rows = "diagonal";
-  std::string csv, mobilization_out;
-  double tol = -1;
-  int bins = 20;
-  bool as_json = false, all_sticking = false, no_distance = false, all_contacts = false;
-  double block_tol = 1e-10;
-};
 
 // One progress line of `indeterminacy` (StderrProgress adds the prefix and the elapsed time).
 std::string indeterminacy_progress(const Progress& p) {
@@ -44,65 +28,6 @@ std::string indeterminacy_progress(const Progress& p) {
   else
     std::snprintf(buf, sizeof buf, "%s", p.stage);
   return buf;
-}
-
-json analyse(const std::string& path, const std::string& statuses, const IndeterminacyArgs& a,
-             const ProgressCallback& progress) {
-  const State s = read_state(path);
-  NetworkSettings ns;
-  ns.strains = kStressRows.at(a.stress_rows);
-  ns.all_sticking = a.all_sticking || !statuses.empty();
-  Network net = extract_network(s, ns);
-  std::vector<Vec3> slip;
-  if (!statuses.empty()) slip = apply_statuses(net, s.contacts.size(), read_statuses(statuses));
-  IndeterminacySettings is;
-  is.rank_tolerance = a.tol;
-  is.progress = progress;
-  ForceIndeterminacy fi(is);
-  fi.compute(net, slip);
-  if (fi.info() != ForceIndeterminacy::Info::Success) throw Error(path + ": " + fi.message());
-  const Coordination z = coordination(s);
-  json j = to_json(fi.counts());
-  j["state"] = path;
-  j["statuses"] = statuses.empty() ? (a.all_sticking ? "all sticking" : "state") : statuses;
-  j["stress_rows"] = a.stress_rows;
-  j["grains"] = s.grains.size();
-  j["z_star"] = z.z_star;
-  j["mu"] = s.material.mu;
-  j["mobilization"] = to_json(mobilization(net, a.bins));
-  if (!a.no_distance) {
-    BoundaryDistanceSettings bs;
-    bs.rank_tolerance = a.tol;
-    bs.block_tolerance = a.block_tol;
-    bs.all_contacts = a.all_contacts;
-    bs.progress = progress;
-    AdmissibleBoundaryDistance bd(bs);
-    bd.compute(net, slip);
-    if (bd.info() != AdmissibleBoundaryDistance::Info::Success) throw Error(path + ": boundary distance: " + bd.message());
-    json b = to_json(bd.result());
-    const auto& r = bd.result();
-    if (r.argmin >= 0) {
-      const int nc = r.contacts[r.argmin].contact;
-      b["argmin"]["state_contact"] = net.contacts[nc].state_index;
-      b["argmin"]["status"] = to_string(net.contacts[nc].status);
-      b["argmin"]["mobilization"] = net.contacts[nc].ft.norm() / (s.material.mu * net.contacts[nc].fn);
-      // The minimizing self-stress: its largest contact change and how many contacts it spreads over.
-      const Eigen::VectorXd d = bd.minimizing_self_stress(r.argmin);
-      double sum2 = 0, sum4 = 0, dmax = 0;
-      for (const auto& c : net.contacts) {
-        if (c.status == ContactStatus::Open) continue;
-        const double x = d.segment(c.row, c.rows()).squaredNorm();
-        sum2 += x;
-        sum4 += x * x;
-        dmax = std::max(dmax, std::sqrt(x));
-      }
-      b["argmin"]["self_stress_max_contact_change_over_mean_fn"] = dmax / r.mean_fn;
-      b["argmin"]["self_stress_participation"] = sum4 > 0 ? sum2 * sum2 / sum4 : 0.0;
-    }
-    if (b.contains("cone_argmin")) b["cone_argmin"]["state_contact"] = net.contacts[r.cone_contact].state_index;
-    j["boundary_distance"] = b;
-  }
-  return j;
 }
 
 void print_text(const json& j) {
@@ -149,80 +74,72 @@ void print_text(const json& j) {
   }
 }
 
-void write_csv(const std::string& path, const std::vector<json>& rows) {
-  write_file_atomic(path, [&](std::ostream& out) {
-    out << "state,statuses,active_grains,z_star,sticking,sliding,frictionless,open,unknowns,dofs,rank,h,k,"
-           "trivial,nontrivial,h_per_grain,h_per_dof,mobilization_mean,fraction_at_limit,"
-           "boundary_distance_over_mean_fn,cone_distance_over_mean_fn,determined_contacts\n";
-    for (const auto& j : rows) {
-      const auto& c = j["contacts"];
-      const auto& t = j["trivial_mechanisms"];
-      out << j["state"].get<std::string>() << ',' << j["statuses"].get<std::string>() << ',' << j["active_grains"] << ','
-          << format_double(j["z_star"].get<double>()) << ',' << c["sticking"] << ',' << c["sliding"] << ','
-          << c["frictionless"] << ',' << c["open"] << ',' << j["unknowns"] << ',' << j["dofs"] << ',' << j["rank"] << ','
-          << j["h"] << ',' << j["k"] << ',' << t["translations"].get<int>() + t["free_spins"].get<int>() << ','
-          << j["nontrivial_mechanisms"] << ',' << format_double(j["h_per_grain"].get<double>()) << ','
-          << format_double(j["h_per_dof"].get<double>()) << ','
-          << format_double(j["mobilization"]["mean"].get<double>()) << ','
-          << format_double(j["mobilization"]["fraction_at_limit"].get<double>()) << ',';
-      if (j.contains("boundary_distance")) {
-        const auto& b = j["boundary_distance"];
-        auto f = [](const json& v) { return v.is_string() ? v.get<std::string>() : format_double(v.get<double>()); };
-        out << f(b["distance_over_mean_fn"]) << ',' << f(b["cone_distance_over_mean_fn"]) << ','
-            << b["determined_contacts"].get<int>() << '\n';
-      } else {
-        out << ",,\n";
-      }
-    }
-  });
+// A hooks event of the jobs (study/indeterminacy_jobs.hpp) handed to a StderrProgress, whose
+// prefix names the state the event is about.
+void to_stderr(StderrProgress& printer, std::string& current, const std::string& prefix, const json& e) {
+  const std::string state = e.value("state", "");
+  if (state != current) {
+    current = state;
+    printer.set_prefix(prefix + " " + state);
+  }
+  const std::string step = e.value("step", "");
+  Progress p;
+  p.stage = step.c_str();
+  p.done = e.value("done", 0L);
+  p.total = e.value("total", 0L);
+  p.value = e.value("value", 0.0);
+  p.seconds = e.value("seconds", 0.0);
+  printer.callback()(p);
 }
 
 }  // namespace
 
 Command add_indeterminacy_command(CLI::App& app) {
-  auto a = std::make_shared<IndeterminacyArgs>();
+  struct Args {
+    std::vector<std::string> states;
+    bool as_json = false;
+    study::IndeterminacyOptions o;
+  };
+  auto a = std::make_shared<Args>();
+  auto& o = a->o;
   auto* cmd = app.add_subcommand("indeterminacy",
                                  "degree of force indeterminacy h, mechanisms k and friction mobilization of "
                                  "a state's contact network (several states: one CSV row each, e.g. along a path)");
   cmd->add_option("STATE", a->states, "state file(s)")->required();
-  cmd->add_option("--statuses", a->statuses,
+  cmd->add_option("--statuses", o.statuses,
                   "contact statuses file, one line per State contact: sticking | sliding [sx sy sz] | "
                   "frictionless | open (give one per STATE; default: the state's own statuses)");
-  cmd->add_flag("--all-sticking", a->all_sticking, "every frictional contact sticking (ignore sliding flags)");
-  cmd->add_option("--stress-rows", a->stress_rows, "macroscopic stress equations: none, diagonal, full")
-      ->check(CLI::IsMember({"none", "diagonal", "full"}));
-  cmd->add_option("--tol", a->tol, "SuiteSparseQR rank tolerance (default: SPQR's own)");
-  cmd->add_option("--bins", a->bins, "mobilization histogram bins")->check(CLI::Range(1, 10000));
-  cmd->add_option("--csv", a->csv, "write one row per state to this CSV");
-  cmd->add_option("--mobilization", a->mobilization_out,
+  cmd->add_flag("--all-sticking", o.all_sticking, "every frictional contact sticking (ignore sliding flags)");
+  cmd->add_option("--stress-rows", o.stress_rows, "macroscopic stress equations: none, diagonal, full");
+  cmd->add_option("--tol", o.tol, "SuiteSparseQR rank tolerance (default: SPQR's own)");
+  cmd->add_option("--bins", o.bins, "mobilization histogram bins (1 .. 10000)");
+  cmd->add_option("--csv", o.csv, "write one row per state to this CSV");
+  cmd->add_option("--mobilization", o.mobilization,
                   "write the mobilization histograms (JSON; plot with scripts/plot_mobilization.py)");
-  cmd->add_flag("--no-distance", a->no_distance,
+  cmd->add_flag("--no-distance", o.no_distance,
                 "skip the distance of the forces from the boundary of the admissible set (a second QR)");
-  cmd->add_flag("--all-contacts", a->all_contacts,
+  cmd->add_flag("--all-contacts", o.all_contacts,
                 "evaluate the distance at every contact (statistics; default: only until the exact minimum is certain)");
-  cmd->add_option("--block-tol", a->block_tol,
-                  "eigenvalues of a contact's self-stress projector block below this count as zero")
-      ->check(CLI::Range(1e-16, 1e-2));
+  cmd->add_option("--block-tol", o.block_tol,
+                  "eigenvalues of a contact's self-stress projector block below this count as zero (1e-16 .. 1e-2)");
   cmd->add_flag("--json", a->as_json, "print JSON");
   return {cmd, [a] {
-            if (!a->statuses.empty() && a->statuses.size() != a->states.size())
-              throw Error("--statuses: " + std::to_string(a->statuses.size()) + " files for " +
-                          std::to_string(a->states.size()) + " states (give one per state)");
-            if (!a->statuses.empty() && a->all_sticking) throw Error("--statuses and --all-sticking exclude each other");
+            study::check_options(a->o, a->states.size());
+            StderrProgress printer("indeterminacy", indeterminacy_progress);
+            std::string current;
+            study::Hooks hooks;
+            hooks.stop = &g_stop;
+            hooks.on_progress = [&](const json& e) { to_stderr(printer, current, "indeterminacy", e); };
             std::vector<json> rows;
-            StderrProgress progress("indeterminacy", indeterminacy_progress);
             for (std::size_t k = 0; k < a->states.size(); ++k) {
-              progress.set_prefix("indeterminacy " + a->states[k]);
-              rows.push_back(analyse(a->states[k], a->statuses.empty() ? "" : a->statuses[k], *a, progress.callback()));
+              current = a->states[k];
+              printer.set_prefix("indeterminacy " + current);
+              const std::string& statuses = a->o.statuses.empty() ? std::string() : a->o.statuses[k];
+              rows.push_back(study::indeterminacy_row(read_state(current), current, statuses, a->o, hooks));
               if (!a->as_json) print_text(rows.back());
             }
-            if (a->as_json) std::cout << (rows.size() == 1 ? rows[0] : json(rows)).dump(2) << '\n';
-            if (!a->csv.empty()) write_csv(a->csv, rows);
-            if (!a->mobilization_out.empty()) {
-              json m = json::array();
-              for (const auto& j : rows) m.push_back({{"state", j["state"]}, {"mu", j["mu"]}, {"histogram", j["mobilization"]}});
-              write_file_atomic(a->mobilization_out, [&](std::ostream& out) { out << m.dump(2) << '\n'; });
-            }
+            const study::IndeterminacyJobResult r = study::finish_indeterminacy(std::move(rows), a->o);
+            if (a->as_json) std::cout << r.summary.dump(2) << '\n';
             return 0;
           }};
 }
@@ -233,47 +150,37 @@ namespace qg::cli {
 
 Command add_capacity_command(CLI::App& app) {
   struct Args {
-    std::string state, out;
-    double pressure = 0;
-    int print_level = 0, max_iter = 3000;
-    bool as_json = false, contacts = false;
+    std::string state;
+    bool as_json = false;
+    study::CapacityOptions o;
   };
   auto a = std::make_shared<Args>();
+  auto& o = a->o;
   auto* cmd = app.add_subcommand("capacity",
                                  "largest q/P the state's fixed contact network carries with rigid grains "
                                  "(Ipopt; primal and dual certificates checked)");
   cmd->add_option("STATE", a->state, "state file")->required();
-  cmd->add_option("--pressure", a->pressure, "lateral stress P [Pa] (default: the state's mean stress)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--ipopt-print-level", a->print_level, "Ipopt print_level (0 silent .. 12)")->check(CLI::Range(0, 12));
-  cmd->add_option("--max-iter", a->max_iter, "Ipopt iteration limit")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--pressure", o.pressure, "lateral stress P [Pa] (default: the state's mean stress)");
+  cmd->add_option("--ipopt-print-level", o.ipopt_print_level, "Ipopt print_level (0 silent .. 12)");
+  cmd->add_option("--max-iter", o.max_iter, "Ipopt iteration limit (1 .. 1000000)");
   cmd->add_flag("--json", a->as_json, "print JSON");
-  cmd->add_flag("--critical-contacts", a->contacts, "list the critical contacts in the JSON");
-  cmd->add_option("--out", a->out, "also write the JSON (with the critical contacts) to this file");
+  cmd->add_flag("--critical-contacts", o.critical_contacts, "list the critical contacts in the JSON");
+  cmd->add_option("--out", o.out, "also write the JSON (with the critical contacts) to this file");
   return {cmd, [a] {
             const State s = read_state(a->state);
-            CapacitySettings cs;
-            cs.pressure = a->pressure;
-            cs.print_level = a->print_level;
-            cs.max_iter = a->max_iter;
-            StderrProgress progress("capacity " + a->state, [](const Progress& p) {
+            StderrProgress printer("capacity " + a->state, [](const Progress& p) {
               char buf[96];
               std::snprintf(buf, sizeof buf, "Ipopt iteration %ld (limit %ld), q/P %.6f", p.done, p.total, p.value);
               return std::string(buf);
             });
-            cs.progress = progress.callback();
-            RigidCapacity cap(cs);
-            const CapacityResult& r = cap.solve(extract_network(s));
-            json j = to_json(r, a->contacts);
-            j["state"] = a->state;
-            j["mu"] = s.material.mu;
-            if (!a->out.empty()) {
-              json full = to_json(r, true);
-              full["state"] = a->state;
-              write_file_atomic(a->out, [&](std::ostream& o) { o << full.dump(2) << '\n'; });
-            }
+            std::string current = a->state;
+            study::Hooks hooks;
+            hooks.stop = &g_stop;
+            hooks.on_progress = [&](const json& e) { to_stderr(printer, current, "capacity", e); };
+            const study::CapacityJobResult job = study::run_capacity(s, a->state, a->o, hooks);
+            const CapacityResult& r = job.result;
             if (a->as_json) {
-              std::cout << j.dump(2) << '\n';
+              std::cout << job.summary.dump(2) << '\n';
             } else {
               std::printf("%s: %s (%s)\n", a->state.c_str(), to_string(r.status), r.message.c_str());
               std::printf("  P %.6g Pa  q/P %.8f  (dual bound %.8f)  %d iterations, %.2f s\n", r.pressure, r.q_over_p,
@@ -284,9 +191,8 @@ Command add_capacity_command(CLI::App& app) {
               std::printf("  critical contacts: %d at the Coulomb limit, %d opening\n", r.sliding_critical,
                           r.opening_critical);
             }
-            if (r.status == CapacityResult::Status::Success) return 0;
-            if (r.status == CapacityResult::Status::Unbounded) return 0;
-            throw Error("capacity: " + std::string(to_string(r.status)) + ": " + r.message);
+            if (!job.error.empty()) throw Error(job.error);
+            return 0;
           }};
 }
 

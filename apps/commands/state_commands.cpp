@@ -1,8 +1,8 @@
 // info, gas and convert: reading, describing, generating and converting states.
 #include "commands/command.hpp"
-#include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/md/gas.hpp"
+#include "quasigran/study/state_jobs.hpp"
 
 #include <cstdio>
 #include <iostream>
@@ -13,7 +13,7 @@ namespace qg::cli {
 using nlohmann::json;
 
 void print_info(const State& s, bool as_json) {
-  const json j = qg::describe(s);
+  const json j = study::run_info(s).summary;
   if (as_json) {
     std::cout << j.dump(2) << '\n';
     return;

@@ -6,28 +6,47 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <ostream>
 
 namespace qg {
 
-void write_path_csv(const statics::PathResult& r, const std::string& path) {
-  write_file_atomic(path, [&](std::ostream& o) {
-    o << "eps_a,eps_v,q_over_P,sigma_1,sigma_2,sigma_3,n_sliding,n_open,iterations,halvings,residual,"
-         "max_force,max_torque,stress_error,coulomb_excess,min_slip_work,gmres_iterations,factorizations,"
-         "n_new_contacts,max_new_overlap,relax_md_steps\n";
-    char buf[512];
-    for (const auto& x : r.records) {
-      std::snprintf(buf, sizeof buf,
-                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d,%d,%d,%.4g,%ld\n",
-                    x.eps_a, x.eps_v, x.q_over_P, x.sigma[0], x.sigma[1], x.sigma[2], x.n_sliding, x.n_open,
-                    x.iterations, x.halvings, x.residual, x.max_force, x.max_torque, x.stress_error,
-                    x.coulomb_excess, x.min_slip_work, x.gmres_iterations, x.factorizations, x.n_new_contacts,
-                    x.max_new_overlap, x.relax_md_steps);
-      o << buf;
-    }
-  });
+study::Table path_table(const statics::PathResult& r) {
+  study::Table t;
+  // Each column: its name, its CSV format, and the record's value.
+  auto col = [&](const char* name, const char* format, auto get) {
+    auto& c = t.add(name, format);
+    c.values.reserve(r.records.size());
+    for (const auto& x : r.records) c.values.push_back(static_cast<double>(get(x)));
+  };
+  using R = statics::IncrementRecord;
+  const char* g10 = "%.10g";
+  const char* g4 = "%.4g";
+  const char* integer = "%.0f";
+  col("eps_a", g10, [](const R& x) { return x.eps_a; });
+  col("eps_v", g10, [](const R& x) { return x.eps_v; });
+  col("q_over_P", g10, [](const R& x) { return x.q_over_P; });
+  col("sigma_1", g10, [](const R& x) { return x.sigma[0]; });
+  col("sigma_2", g10, [](const R& x) { return x.sigma[1]; });
+  col("sigma_3", g10, [](const R& x) { return x.sigma[2]; });
+  col("n_sliding", integer, [](const R& x) { return x.n_sliding; });
+  col("n_open", integer, [](const R& x) { return x.n_open; });
+  col("iterations", integer, [](const R& x) { return x.iterations; });
+  col("halvings", integer, [](const R& x) { return x.halvings; });
+  col("residual", g4, [](const R& x) { return x.residual; });
+  col("max_force", g4, [](const R& x) { return x.max_force; });
+  col("max_torque", g4, [](const R& x) { return x.max_torque; });
+  col("stress_error", g4, [](const R& x) { return x.stress_error; });
+  col("coulomb_excess", g4, [](const R& x) { return x.coulomb_excess; });
+  col("min_slip_work", g4, [](const R& x) { return x.min_slip_work; });
+  col("gmres_iterations", integer, [](const R& x) { return x.gmres_iterations; });
+  col("factorizations", integer, [](const R& x) { return x.factorizations; });
+  col("n_new_contacts", integer, [](const R& x) { return x.n_new_contacts; });
+  col("max_new_overlap", g4, [](const R& x) { return x.max_new_overlap; });
+  col("relax_md_steps", integer, [](const R& x) { return x.relax_md_steps; });
+  return t;
 }
+
+void write_path_csv(const statics::PathResult& r, const std::string& path) { study::write_csv(path_table(r), path); }
 
 nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings& s) {
   nlohmann::json j;

@@ -1,0 +1,216 @@
+"""Quasigran from Python: states, the static solver, force indeterminacy and MD (docs/python.md).
+
+Every function that takes a state accepts a :class:`State` or a path (read with
+:func:`read_state`). Keyword arguments are the command-line options with '-' -> '_'
+(``static_path(s, q_max=0.8, dq=0.05, unload_at=[0.4])``); their defaults are the library's
+(the solvers' Settings). An unknown keyword raises TypeError; a bad value raises
+:class:`Error` (a ValueError) with the command-line tool's message. Results have ``to_dict()``,
+the command's ``--json`` output; path-like results have ``records``, numpy arrays named like the
+CSV columns. Long calls release the GIL, take ``progress=callable`` (called with a dict, its
+"stage" key naming what runs) and turn Ctrl-C into KeyboardInterrupt after leaving what the
+command-line tool leaves.
+"""
+import os as _os
+
+from . import _quasigran as _q
+from ._quasigran import Cell, Contacts, Error, Material, State
+
+__all__ = ["Cell", "Contacts", "Error", "Material", "State", "read_state", "write_state", "info"]
+
+
+def _path(p):
+    return _os.fspath(p)
+
+
+def _state(x):
+    """A State, or a path to read one from."""
+    if isinstance(x, State):
+        return x
+    if isinstance(x, (str, bytes, _os.PathLike)):
+        return _q.read_state(_path(x))
+    raise TypeError(f"expected a quasigran.State or a path, got {type(x).__name__}")
+
+
+def _options(cls, command, kwargs):
+    """An options object of the C++ type `cls` with the keyword arguments set; TypeError names an
+    unknown one."""
+    opts = cls()
+    for key, value in kwargs.items():
+        if key.startswith("_") or not hasattr(opts, key):
+            raise TypeError(f"{command}() got an unexpected keyword argument '{key}'")
+        if isinstance(value, _os.PathLike):
+            value = _os.fspath(value)
+        setattr(opts, key, value)
+    return opts
+
+
+def read_state(path):
+    """Read a native .state or LAMMPS data file (detected by content) and validate it."""
+    return _q.read_state(_path(path))
+
+
+def write_state(state, path):
+    """Write a state; the format follows the extension (.state, .data/.lmp, .dump, .vtk), as
+    ``quasigran convert``. Atomic: the file is complete or untouched."""
+    _q.write_state(state, _path(path))
+
+
+class Result:
+    """Base of the results: ``to_dict()`` is the command's --json output (a fresh copy)."""
+
+    def __init__(self, summary):
+        self._summary = summary
+
+    def to_dict(self):
+        import copy
+        return copy.deepcopy(self._summary)
+
+    def __getitem__(self, key):
+        return self._summary[key]
+
+    def __repr__(self):
+        return f"<quasigran.{type(self).__name__} {sorted(self._summary)[:6]}...>"
+
+
+class Info(Result):
+    """``quasigran info``: grains, sizes, stress, pressure, coordination, contacts."""
+
+    @property
+    def pressure(self):
+        return self._summary["pressure"]
+
+    @property
+    def solid_fraction(self):
+        return self._summary["solid_fraction"]
+
+    @property
+    def coordination(self):
+        return self._summary["coordination"]
+
+
+def info(state):
+    """Describe a state, as ``quasigran info --json``."""
+    return Info(_q.info(_state(state)))
+
+
+# --- the static solver -------------------------------------------------------------------------
+
+def _numpy():
+    import numpy
+    return numpy
+
+
+class Moduli(Result):
+    """``quasigran moduli``: the stiffness tensor of the cell (Voigt order 11 22 33 23 13 12,
+    engineering shears, Pa) with every contact sticking, and the engineering moduli, exact and
+    affine (Voigt)."""
+
+    def __init__(self, raw):
+        super().__init__(raw["summary"])
+        self.C = raw["C"]                  #: 6 x 6 (3 x 3 with diagonal=True) numpy array [Pa]
+        self.C_voigt = raw["C_voigt"]      #: the affine (Voigt) estimate [Pa]
+        self.exact = raw["exact"]          #: dict: young, poisson, E_m, nu_m, bulk, shear, shear_normal, defined
+        self.voigt = raw["voigt"]          #: the same from C_voigt
+        self.mechanism = raw["mechanism"]  #: C has a (near) zero eigenvalue (the CLI exits 2)
+
+    E_m = property(lambda self: self.exact["E_m"], doc="Young modulus along axis 1 [Pa]")
+    poisson = property(lambda self: self.exact["nu_m"], doc="Poisson ratio nu_m of axis 1")
+    young = property(lambda self: self.exact["young"], doc="E_1, E_2, E_3 [Pa]")
+    bulk = property(lambda self: self.exact["bulk"], doc="bulk modulus B [Pa]")
+    shear = property(lambda self: self.exact["shear"], doc="shear modulus G [Pa]")
+    E_m_voigt = property(lambda self: self.voigt["E_m"])
+    poisson_voigt = property(lambda self: self.voigt["nu_m"])
+    bulk_voigt = property(lambda self: self.voigt["bulk"])
+    shear_voigt = property(lambda self: self.voigt["shear"])
+
+
+def moduli(state, **options):
+    """Elastic moduli of an equilibrium state (``quasigran moduli``). Options: diagonal,
+    regularization."""
+    opts = _options(_q.ModuliOptions, "moduli", options)
+    return Moduli(_q.moduli(_state(state), opts))
+
+
+class StaticPath(Result):
+    """``quasigran static``: the quasistatic path of a fixed contact network."""
+
+    def __init__(self, raw):
+        super().__init__(raw["summary"])
+        self.records = raw["records"]          #: dict of numpy arrays, the CSV's columns
+        self.final_state = raw["final_state"]  #: the state of the last accepted increment (touching contacts)
+        self.exit_status = raw["exit_status"]  #: the CLI's: 0 when q_max was reached, else 2
+
+    end = property(lambda self: self._summary["end"], doc="how the path ended (reached q_max, limit load, ...)")
+    reason = property(lambda self: self._summary["reason"])
+    reached_q_max = property(lambda self: self._summary["reached_q_max"])
+    q_end = property(lambda self: self._summary["q_over_P_end"])
+    q_peak = property(lambda self: self._summary["q_over_P_peak"])
+    certificate = property(lambda self: self._summary.get("rigid_capacity"),
+                           doc="the rigid-grain capacity checked where the path failed (dict), else None")
+    turning_points = property(lambda self: self._summary["turning_points"])
+
+
+def static_path(state, *, progress=None, **options):
+    """Quasistatic triaxial path of a fixed contact network (``quasigran static``). Options: path,
+    control, q_max, dq, increments, deps, unload_at, stress_only, tolerance, max_increments,
+    relax_steps, out (CSV + .json beside it), state_out. progress: called with a dict
+    {"stage": "static path", "increment", "q_over_P", ...} about every 5 s."""
+    opts = _options(_q.StaticPathOptions, "static_path", options)
+    return StaticPath(_q.static_path(_state(state), opts, progress))
+
+
+class Indeterminacy(Result):
+    """``quasigran indeterminacy``: h, k and mobilization of one state's network (``rows``: one
+    per state when several were given; to_dict() is then the list, as the CLI's --json)."""
+
+    def __init__(self, summary):
+        super().__init__(summary)
+        self.rows = summary if isinstance(summary, list) else [summary]
+
+    def _one(self, key):
+        if len(self.rows) != 1:
+            raise AttributeError(f"{key}: several states; use .rows")
+        return self.rows[0][key]
+
+    h = property(lambda self: self._one("h"), doc="degree of force indeterminacy")
+    k = property(lambda self: self._one("k"), doc="mechanisms")
+    rank = property(lambda self: self._one("rank"))
+
+    @property
+    def records(self):
+        """Per-state numbers as numpy arrays (h, k, rank, active_grains, z_star, h_per_grain, h_per_dof)."""
+        np = _numpy()
+        keys = ("h", "k", "rank", "active_grains", "z_star", "h_per_grain", "h_per_dof")
+        return {key: np.array([r[key] for r in self.rows]) for key in keys}
+
+
+def indeterminacy(states, *, progress=None, **options):
+    """Force indeterminacy of one state or a list of them (``quasigran indeterminacy``).
+    Options: statuses (a list, one file per state), all_sticking, stress_rows, tol, bins, csv,
+    mobilization, no_distance, all_contacts, block_tol. A row's "state" is the path the state was
+    read from, or "<State k>" for a State object."""
+    single = isinstance(states, (State, str, bytes, _os.PathLike))
+    items = [states] if single else list(states)
+    names = [_path(x) if not isinstance(x, State) else f"<State {k}>" for k, x in enumerate(items)]
+    opts = _options(_q.IndeterminacyOptions, "indeterminacy", options)
+    return Indeterminacy(_q.indeterminacy([_state(x) for x in items], names, opts, progress))
+
+
+class Capacity(Result):
+    """``quasigran capacity``: the largest q/P the fixed network carries with rigid grains."""
+
+    status = property(lambda self: self._summary["status"])
+    q_over_P = property(lambda self: self._summary["q_over_p"], doc="the verified q/P (primal lower bound)")
+    upper_bound = property(lambda self: self._summary["upper_bound"], doc="dual bound (None when none)")
+
+
+def capacity(state, *, progress=None, **options):
+    """Rigid-grain capacity (``quasigran capacity``). Options: pressure, ipopt_print_level,
+    max_iter, critical_contacts, out. Raises Error, as the CLI, when Ipopt fails."""
+    opts = _options(_q.CapacityOptions, "capacity", options)
+    name = _path(state) if not isinstance(state, State) else "<State>"
+    return Capacity(_q.capacity(_state(state), name, opts, progress))
+
+
+__all__ += ["moduli", "static_path", "indeterminacy", "capacity",
+            "Info", "Moduli", "StaticPath", "Indeterminacy", "Capacity", "Result"]
