@@ -28,7 +28,8 @@ def test_views_alias_the_state(state_a, tmp_path):
     s = qg.read_state(state_a)
     pos = s.positions
     assert not pos.flags.owndata and pos.flags.writeable
-    pos[0, 0] = 0.5 * s.cell.L[0] + 1e-7   # a moved grain ...
+    x0 = float(pos[0, 0])
+    pos[0, 0] = x0 * (1 + 1e-9)           # a (slightly) moved grain ...
     fn = s.contacts.fn
     fn[3] = 12.25                          # ... and a changed contact force
     s.contacts.ft[5, :] = [1.0, 2.0, 3.0]
@@ -36,7 +37,7 @@ def test_views_alias_the_state(state_a, tmp_path):
     out = tmp_path / "changed.state"
     qg.write_state(s, out)
     t = qg.read_state(out)
-    assert t.positions[0, 0] == pos[0, 0]
+    assert t.positions[0, 0] == x0 * (1 + 1e-9) != x0
     assert t.contacts.fn[3] == 12.25
     assert list(t.contacts.ft[5]) == [1.0, 2.0, 3.0]
 

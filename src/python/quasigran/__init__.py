@@ -15,6 +15,9 @@ import os as _os
 from . import _quasigran as _q
 from ._quasigran import Cell, Contacts, Error, Material, State
 
+for _cls in (Cell, Contacts, Error, Material, State):
+    _cls.__module__ = "quasigran"
+
 __all__ = ["Cell", "Contacts", "Error", "Material", "State", "read_state", "write_state", "info"]
 
 
