@@ -182,3 +182,59 @@ def test_interrupt_leaves_what_the_cli_leaves(cli, state_a, tmp_path):
     with pytest.raises(KeyboardInterrupt):
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(1)
+
+
+def strip_clocks(j):
+    """The indeterminacy/capacity JSON without its wall-clock keys: "seconds" (rank QR, capacity),
+    and boundary_distance's "seconds_qr", "seconds_blocks"."""
+    if isinstance(j, list):
+        return [strip_clocks(x) for x in j]
+    if isinstance(j, dict):
+        return {k: strip_clocks(v) for k, v in j.items() if k not in ("seconds", "seconds_qr", "seconds_blocks")}
+    return j
+
+
+def test_indeterminacy_equals_cli(cli, data, state_a, tmp_path):
+    expected = json.loads(run_cli(cli, "indeterminacy", "--json", state_a).stdout)
+    reports = []
+    r = qg.indeterminacy(str(state_a), progress=reports.append)
+    assert strip_clocks(r.to_dict()) == strip_clocks(expected)
+    assert r.h == expected["h"] and r.k == expected["k"]
+    # Several states, one CSV row each, and the mobilization file: the same files.
+    other = data / "states" / "A-1-10000.state"
+    run_cli(cli, "indeterminacy", state_a, other, "--no-distance", "--bins", 10, "--csv", tmp_path / "cli.csv",
+            "--mobilization", tmp_path / "cli-mob.json")
+    rows = qg.indeterminacy([str(state_a), str(other)], no_distance=True, bins=10, csv=tmp_path / "py.csv",
+                            mobilization=tmp_path / "py-mob.json")
+    assert len(rows.rows) == 2 and list(rows.records["h"]) == [x["h"] for x in rows.rows]
+    assert (tmp_path / "py.csv").read_bytes() == (tmp_path / "cli.csv").read_bytes()
+    assert (tmp_path / "py-mob.json").read_bytes() == (tmp_path / "cli-mob.json").read_bytes()
+    # A State object is named by its position.
+    assert qg.indeterminacy(qg.read_state(state_a), no_distance=True).to_dict()["state"] == "<State 0>"
+
+
+def test_indeterminacy_bad_options_raise_the_cli_message(cli, state_a):
+    for options, args in (({"stress_rows": "some"}, ["--stress-rows", "some"]),
+                          ({"block_tol": 5.0}, ["--block-tol", "5"]),
+                          ({"statuses": ["a.txt", "b.txt"]}, ["--statuses", "a.txt", "--statuses", "b.txt"])):
+        r = run_cli(cli, "indeterminacy", state_a, *args, check=False)
+        with pytest.raises(qg.Error) as e:
+            qg.indeterminacy(str(state_a), **options)
+        assert r.returncode == 1 and r.stderr.strip() == f"quasigran: error: {e.value}"
+
+
+def test_capacity_failure_raises_the_cli_message_after_writing(cli, state_a, tmp_path):
+    """An iteration limit too small: the CLI prints, writes --out and fails; Python writes out=
+    and raises the same message."""
+    r = run_cli(cli, "capacity", state_a, "--max-iter", 3, "--out", tmp_path / "cli.json", check=False)
+    assert r.returncode == 1
+    with pytest.raises(qg.Error) as e:
+        qg.capacity(state_a, max_iter=3, out=tmp_path / "py.json")
+    assert r.stderr.strip().splitlines()[-1] == f"quasigran: error: {e.value}"
+    cli_json = json.loads((tmp_path / "cli.json").read_text())
+    py_json = json.loads((tmp_path / "py.json").read_text())
+    assert strip_clocks(py_json) == strip_clocks(cli_json) and "critical_contacts" in py_json
+    r = run_cli(cli, "capacity", state_a, "--pressure", -5, check=False)
+    with pytest.raises(qg.Error) as e:
+        qg.capacity(state_a, pressure=-5)
+    assert r.stderr.strip() == f"quasigran: error: {e.value}"
