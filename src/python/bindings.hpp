@@ -14,6 +14,8 @@
 #include <csignal>
 #include <signal.h>
 #include <exception>
+#include <mutex>
+#include <stdexcept>
 #include <optional>
 #include <string>
 #include <utility>
@@ -45,8 +47,15 @@ extern "C" inline void on_sigint(int) { g_stop = true; }
 // re-raised here after the job returned. After an interrupt, KeyboardInterrupt is raised once the
 // job returned (its files written). Otherwise an exception of the job propagates (qg::Error
 // becomes quasigran.Error, module.cpp).
+// One job at a time: a second call (from another thread, or from a progress callback) while a
+// job runs raises RuntimeError instead of sharing its stop flag.
+inline std::mutex g_job_mutex;
+
 template <class Job>
 auto run_job(const py::object& progress, Job&& job) {
+  std::unique_lock<std::mutex> one_at_a_time(g_job_mutex, std::try_to_lock);
+  if (!one_at_a_time.owns_lock())
+    throw std::runtime_error("quasigran: another call of the module is running (one at a time per process)");
   std::optional<py::error_already_set> callback_error;
   g_stop = false;
   study::Hooks hooks;

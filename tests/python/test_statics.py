@@ -93,22 +93,21 @@ def test_static_path_equals_cli(cli_path, state_a, tmp_path):
 
 def test_progress_callback_is_called_and_may_stop(state_a):
     """A long path (small steps): the callback is called; an exception in it stops the run and
-    propagates."""
+    propagates. Here the exception is the RuntimeError of a second call of the module while the
+    first runs (one at a time)."""
     reports = []
-
-    class Enough(Exception):
-        pass
 
     def progress(r):
         reports.append(r)
-        raise Enough()
+        qg.moduli(state_a)
 
     t0 = time.monotonic()
-    with pytest.raises(Enough):
+    with pytest.raises(RuntimeError, match="one at a time"):
         qg.static_path(state_a, q_max=0.8, dq=0.002, progress=progress)
     assert len(reports) == 1 and reports[0]["stage"] == "static path"
     assert set(reports[0]) >= {"increment", "q_over_P", "eps_a", "eps_v", "n_sliding", "n_open", "seconds"}
     assert time.monotonic() - t0 < 30
+    assert qg.moduli(state_a).E_m > 0  # the module is usable again
 
 
 @pytest.mark.parametrize("options,cli_args", [
