@@ -1,6 +1,8 @@
 // Force indeterminacy and rigid-grain capacity jobs (quasigran/study/indeterminacy_jobs.hpp).
 #include "quasigran/study/indeterminacy_jobs.hpp"
 
+#include "option_checks.hpp"
+
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
 
@@ -8,7 +10,6 @@
 #include <cmath>
 #include <map>
 #include <ostream>
-#include <sstream>
 
 namespace qg::study {
 
@@ -29,11 +30,7 @@ ProgressCallback forward(const Hooks& hooks, const char* stage, const std::strin
   };
 }
 
-[[noreturn]] void bad_value(const char* option, const std::string& what, double value) {
-  std::ostringstream msg;
-  msg << option << ": value must be " << what << " (got " << value << ")";
-  throw Error(msg.str());
-}
+using detail::bad_value;
 
 }  // namespace
 

@@ -1,23 +1,19 @@
 // The static solver's jobs (quasigran/study/statics_jobs.hpp): moduli and the static path.
 #include "quasigran/study/statics_jobs.hpp"
 
+#include "option_checks.hpp"
+
 #include "quasigran/io/path_output.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/network.hpp"
 
 #include <ostream>
-#include <sstream>
 
 namespace qg::study {
 
 namespace {
 
-// "--name: value must be <what> (got <v>)", the message of a bad option value.
-[[noreturn]] void bad_value(const char* option, const std::string& what, double value) {
-  std::ostringstream msg;
-  msg << option << ": value must be " << what << " (got " << value << ")";
-  throw Error(msg.str());
-}
+using detail::bad_value;  // "--name: value must be <what> (got <v>)"
 
 void require_positive(const char* option, double v) {
   if (!(v > 0)) bad_value(option, "positive", v);
