@@ -129,6 +129,8 @@ def test_bad_static_options_raise_the_cli_message(cli, data, options, cli_args):
 def test_bad_input_raises(cli, data, state_a):
     with pytest.raises(TypeError, match="q_maximum"):
         qg.static_path(state_a, q_maximum=0.8)
+    with pytest.raises(TypeError, match="'q_max': expected float"):
+        qg.static_path(state_a, q_max="0.8")
     with pytest.raises(TypeError, match="frobnicate"):
         qg.moduli(state_a, frobnicate=True)
     bad = data.parent / "tests" / "bad_inputs" / "not_in_equilibrium.state"

@@ -3,6 +3,8 @@
 // command-line tool (`indeterminacy`, `capacity`) and the Python module. Options: the commands'
 // long options (--block-tol -> block_tol), the solvers' defaults; checked with qg::Error naming
 // the option. Each job writes the files its options ask for; `summary` is what --json prints.
+// The indeterminacy CSV has text columns (state, statuses), so it is written from the rows, not
+// from a study::Table.
 #include "quasigran/core/state.hpp"
 #include "quasigran/statics/capacity.hpp"
 #include "quasigran/statics/indeterminacy.hpp"

@@ -43,7 +43,11 @@ def _options(cls, command, kwargs):
             raise TypeError(f"{command}() got an unexpected keyword argument '{key}'")
         if isinstance(value, _os.PathLike):
             value = _os.fspath(value)
-        setattr(opts, key, value)
+        try:
+            setattr(opts, key, value)
+        except TypeError:
+            expected = type(getattr(opts, key)).__name__
+            raise TypeError(f"{command}() argument '{key}': expected {expected}, got {value!r}") from None
     return opts
 
 
