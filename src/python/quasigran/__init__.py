@@ -17,6 +17,7 @@ from ._quasigran import Cell, Contacts, Error, Material, State
 
 for _cls in (Cell, Contacts, Error, Material, State):
     _cls.__module__ = "quasigran"
+del _cls
 
 __all__ = ["Cell", "Contacts", "Error", "Material", "State", "read_state", "write_state", "info"]
 
@@ -43,6 +44,8 @@ def _options(cls, command, kwargs):
             raise TypeError(f"{command}() got an unexpected keyword argument '{key}'")
         if isinstance(value, _os.PathLike):
             value = _os.fspath(value)
+        elif isinstance(value, (list, tuple)):
+            value = [_os.fspath(v) if isinstance(v, _os.PathLike) else v for v in value]
         try:
             setattr(opts, key, value)
         except TypeError:
@@ -76,7 +79,9 @@ class Result:
         return self._summary[key]
 
     def __repr__(self):
-        return f"<quasigran.{type(self).__name__} {sorted(self._summary)[:6]}...>"
+        if isinstance(self._summary, dict):
+            return f"<quasigran.{type(self).__name__}: {', '.join(sorted(self._summary)[:6])}, ...>"
+        return f"<quasigran.{type(self).__name__}: {len(self._summary)} rows>"
 
 
 class Info(Result):
