@@ -50,19 +50,14 @@ Command add_import_lammps_command(CLI::App& app);
 
 namespace qg {
 struct State;
+namespace study {
+struct CompressOptions;
+}
 namespace cli {
-// Options of an isotropic MD compression, shared by `compress` and the scene runner.
-struct CompressArgs {
-  double pressure = 100e3;
-  double mu = -1, zeta = -1;
-  long max_steps = 2'000'000;
-  double control_inertia = 1e-3, control_gain = 0.5, dt_safety = 0.1;
-  bool ncc = false;
-};
-void add_compress_options(CLI::App* cmd, CompressArgs& a);
-// Compresses `state` in place; writes OUT (or OUT's stem + .unfinished when the budget ran out),
-// a history CSV and a JSON summary next to it. Returns 0 at equilibrium, 2 otherwise.
-int compress_and_save(State& state, const CompressArgs& a, const std::string& out);
+// Compresses `state` in place (study::run_compress, writing OUT as `compress` does), printing
+// the progress and the final line on stderr; used by compress and the scene runner. Returns 0
+// at equilibrium, 2 otherwise.
+int compress_and_save(State& state, const study::CompressOptions& options, const std::string& out);
 
 // Prints a state's description (qg::describe) as text or JSON; used by info and run.
 void print_info(const State& s, bool as_json);

@@ -14,6 +14,7 @@
 #include "quasigran/md/triaxial.hpp"
 #include "quasigran/statics/incremental.hpp"
 #include "quasigran/statics/moduli.hpp"
+#include "quasigran/study/md_jobs.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -52,7 +53,7 @@ int run_compress_scene(const Scene& scene) {
     throw Error(scene.where("size_distribution") + ": give either 'diameter' or 'size_distribution'");
   State state = md::random_gas(static_cast<std::size_t>(n), scene.number("solid_fraction", 0.3),
                                static_cast<std::uint64_t>(scene.integer("seed", 1)), scene_sizes(scene));
-  CompressArgs a;
+  study::CompressOptions a;
   a.pressure = scene.number("pressure", 100e3);
   a.mu = scene.number("mu", 0.0);
   a.zeta = scene.number("zeta", 0.7);

@@ -1,8 +1,8 @@
-// info, gas and convert: reading, describing, generating and converting states.
+// info, gas and convert: reading, describing, generating (study::run_gas) and converting states.
 #include "commands/command.hpp"
+#include "commands/md_options.hpp"
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
-#include "quasigran/md/gas.hpp"
 
 #include <cstdio>
 #include <iostream>
@@ -74,30 +74,11 @@ Command add_info_command(CLI::App& app) {
 }
 
 Command add_gas_command(CLI::App& app) {
-  struct Args {
-    std::size_t grains = 500;
-    double phi = 0.3, diameter = 1e-3;
-    std::uint64_t seed = 1;
-    std::string output, sizes;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<study::GasOptions>();
   auto* cmd = app.add_subcommand("gas", "random non-overlapping gas of spheres (equal, or of a size distribution)");
-  cmd->add_option("--grains", a->grains, "number of grains")->check(CLI::Range(2, 100000000));
-  cmd->add_option("--solid-fraction", a->phi, "solid fraction (<= 0.4)")->check(CLI::Range(1e-6, 0.4));
-  cmd->add_option("--seed", a->seed, "random seed");
-  auto* diameter =
-      cmd->add_option("--diameter", a->diameter, "grain diameter [m] (equal spheres)")->check(CLI::PositiveNumber);
-  cmd->add_option("--size-distribution", a->sizes,
-                  "uniform:DMIN:DMAX (uniform in diameter) or bidisperse:D1:D2:X1 (number fraction X1 of D1) "
-                  "[m]; default: equal spheres of --diameter")
-      ->excludes(diameter);
-  cmd->add_option("--out", a->output, "output file (.state, .data, .dump, .vtk)")->required();
-  return {cmd, [a] {
-            const SizeDistribution sizes = a->sizes.empty() ? SizeDistribution::monodisperse(a->diameter)
-                                                            : parse_size_option(a->sizes);
-            write_state(md::random_gas(a->grains, a->phi, a->seed, sizes), a->output);
-            return 0;
-          }};
+  add_gas_options(cmd, *a);
+  cmd->add_option("--out", a->out, "output file (.state, .data, .dump, .vtk)")->required();
+  return {cmd, [a] { return study::run_gas(*a).exit_status; }};
 }
 
 Command add_convert_command(CLI::App& app) {

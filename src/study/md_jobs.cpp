@@ -1,0 +1,285 @@
+// The MD jobs gas, compress and prepare (md_jobs.hpp), their progress events and the option
+// parsers they share; triax is in md_triax_job.cpp.
+#include "quasigran/study/md_jobs.hpp"
+
+#include "quasigran/analysis/packing.hpp"
+#include "quasigran/io/state_io.hpp"
+#include "quasigran/md/gas.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+
+namespace qg::study {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+// --- events ------------------------------------------------------------------
+
+json progress_event(const char* stage, const md::Progress& p) {
+  const auto& e = p.equilibrium;
+  return {{"stage", stage},
+          {"kind", "progress"},
+          {"steps", p.steps},
+          {"time", p.time},
+          {"wall_seconds", p.wall_seconds},
+          {"steps_per_second", p.steps_per_second},
+          {"pressure", p.pressure},
+          {"solid_fraction", p.solid_fraction},
+          {"contacts", p.contacts},
+          {"equilibrium", {{"force", e.force}, {"torque", e.torque}, {"kinetic", e.kinetic}, {"stress", e.stress}}}};
+}
+
+md::Progress progress_from_event(const json& j) {
+  md::Progress p;
+  p.steps = j.at("steps").get<long>();
+  p.time = j.at("time").get<double>();
+  p.wall_seconds = j.at("wall_seconds").get<double>();
+  p.steps_per_second = j.at("steps_per_second").get<double>();
+  p.pressure = j.at("pressure").get<double>();
+  p.solid_fraction = j.at("solid_fraction").get<double>();
+  p.contacts = j.at("contacts").get<std::size_t>();
+  const auto& e = j.at("equilibrium");
+  p.equilibrium.force = e.at("force").get<double>();
+  p.equilibrium.torque = e.at("torque").get<double>();
+  p.equilibrium.kinetic = e.at("kinetic").get<double>();
+  p.equilibrium.stress = e.at("stress").get<double>();
+  return p;
+}
+
+namespace {
+const char* stage_kind_name(md::PrepareStage::Kind k) {
+  switch (k) {
+    case md::PrepareStage::Kind::Gas: return "gas";
+    case md::PrepareStage::Kind::Mixed: return "mixed";
+    case md::PrepareStage::Kind::Compressing: break;
+  }
+  return "compressing";
+}
+}  // namespace
+
+json stage_event(const md::PrepareStage& s) {
+  return {{"stage", "prepare"},
+          {"kind", "stage"},
+          {"step", stage_kind_name(s.kind)},
+          {"protocol", std::string(1, s.protocol)},
+          {"seed", s.seed},
+          {"grains", s.grains},
+          {"collisions_per_grain", s.collisions_per_grain},
+          {"pressure", s.pressure},
+          {"mu", s.mu},
+          {"resumed", s.resumed}};
+}
+
+md::PrepareStage stage_from_event(const json& j) {
+  md::PrepareStage s;
+  const std::string step = j.at("step").get<std::string>();
+  s.kind = step == "gas"     ? md::PrepareStage::Kind::Gas
+           : step == "mixed" ? md::PrepareStage::Kind::Mixed
+                             : md::PrepareStage::Kind::Compressing;
+  s.protocol = j.at("protocol").get<std::string>().at(0);
+  s.seed = j.at("seed").get<std::uint64_t>();
+  s.grains = j.at("grains").get<std::size_t>();
+  s.collisions_per_grain = j.at("collisions_per_grain").get<double>();
+  s.pressure = j.at("pressure").get<double>();
+  s.mu = j.at("mu").get<double>();
+  s.resumed = j.at("resumed").get<bool>();
+  return s;
+}
+
+// --- tables --------------------------------------------------------------------
+
+Table history_table(const std::vector<md::HistoryRow>& rows) {
+  Table t;
+  t.columns.reserve(5);  // the references below stay valid
+  auto& time = t.add("time", "%.17g").values;
+  auto& phi = t.add("solid_fraction", "%.17g").values;
+  auto& P = t.add("pressure", "%.17g").values;
+  auto& z = t.add("z", "%.17g").values;
+  auto& ek = t.add("kinetic_energy", "%.17g").values;
+  for (const auto& r : rows) {
+    time.push_back(r.time);
+    phi.push_back(r.solid_fraction);
+    P.push_back(r.pressure);
+    z.push_back(r.z);
+    ek.push_back(r.kinetic_energy);
+  }
+  return t;
+}
+
+Table triaxial_table(const std::vector<md::TriaxialRow>& rows) {
+  static const char* const names[] = {"time",     "eps_a",  "eps_v",           "sigma_1",
+                                      "sigma_2",  "sigma_3", "q_over_P",       "z",
+                                      "z_star",   "sliding_fraction", "kinetic_energy", "inertia_number"};
+  Table t;
+  t.columns.reserve(std::size(names) + 1);
+  for (const char* name : names) t.add(name, "%.17g").values.reserve(rows.size());
+  t.add("branch", "%.0f");
+  for (const auto& r : rows) {
+    const double v[] = {r.time,   r.eps_a,    r.eps_v, r.sigma1, r.sigma2,           r.sigma3,
+                        r.q_over_p, r.z,      r.z_star, r.sliding_fraction, r.kinetic_energy, r.inertia};
+    for (std::size_t k = 0; k < std::size(v); ++k) t.columns[k].values.push_back(v[k]);
+    t.columns.back().values.push_back(static_cast<double>(r.branch));
+  }
+  return t;
+}
+
+// --- option parsers ----------------------------------------------------------
+
+std::vector<std::uint64_t> parse_seeds(const std::string& text) {
+  std::vector<std::uint64_t> seeds;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    const std::size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string item = text.substr(pos, comma - pos);
+    const std::size_t dash = item.find('-');
+    try {
+      std::size_t used = 0;
+      const auto first = std::stoull(item.substr(0, dash), &used);
+      if (used != (dash == std::string::npos ? item.size() : dash)) throw std::invalid_argument(item);
+      auto last = first;
+      if (dash != std::string::npos) {
+        last = std::stoull(item.substr(dash + 1), &used);
+        if (used != item.size() - dash - 1 || last < first) throw std::invalid_argument(item);
+      }
+      for (auto s = first; s <= last; ++s) seeds.push_back(s);
+    } catch (const std::logic_error&) {
+      throw Error("--seeds: cannot read '" + item + "' (expected e.g. 1-5 or 1,3,7)");
+    }
+    pos = comma + 1;
+  }
+  if (seeds.empty()) throw Error("--seeds: no seed given");
+  return seeds;
+}
+
+SizeDistribution parse_size_option(const std::string& text) {
+  try {
+    return SizeDistribution::parse(text);
+  } catch (const Error& e) {
+    throw Error(std::string("--size-distribution: ") + e.what());
+  }
+}
+
+// --- gas -----------------------------------------------------------------------
+
+JobResult run_gas(const GasOptions& o, const Hooks&) {
+  const SizeDistribution sizes = o.size_distribution.empty() ? SizeDistribution::monodisperse(o.diameter)
+                                                             : parse_size_option(o.size_distribution);
+  JobResult r;
+  r.state = md::random_gas(o.grains, o.solid_fraction, o.seed, sizes);
+  if (!o.out.empty()) write_state(r.state, o.out);
+  return r;
+}
+
+// --- compress --------------------------------------------------------------------
+
+CompressJobResult run_compress(State state, const CompressOptions& o, const Hooks& hooks) {
+  if (o.mu >= 0) state.material.mu = o.mu;
+  if (o.zeta >= 0) state.material.zeta = o.zeta;
+  md::Settings settings;
+  settings.control_inertia = o.control_inertia;
+  settings.control_gain = o.control_gain;
+  settings.dt_safety = o.dt_safety;
+  settings.ncc = o.ncc;
+  md::RunOptions run;
+  run.max_steps = o.max_steps;
+  run.stop_requested = hooks.stop;
+  if (hooks.on_progress) run.on_progress = [&](const md::Progress& p) { hooks.on_progress(progress_event("compress", p)); };
+  CompressJobResult r;
+  r.md = md::compress_isotropic(state, o.pressure, settings, run);
+  const fs::path path(o.out);
+  const std::string stem = (path.parent_path() / path.stem()).string();
+  const bool ok = r.md.run.equilibrium;
+  r.state_file = ok ? o.out : stem + ".unfinished" + path.extension().string();
+  write_state(state, r.state_file);
+  r.records = history_table(r.md.history);
+  write_csv(r.records, stem + ".history.csv");
+  json& summary = r.summary;
+  summary = describe(state);
+  summary["equilibrium"] = ok;
+  summary["stopped_by_signal"] = r.md.run.stopped;
+  summary["steps"] = r.md.steps;
+  summary["wall_seconds"] = r.md.wall_seconds;
+  summary["state_file"] = r.state_file;
+  const auto& e = r.md.run.last.equilibrium;
+  summary["equilibrium_criteria"] = {{"force", e.force},     {"torque", e.torque},
+                                     {"kinetic", e.kinetic}, {"stress", e.stress},
+                                     {"force_tol", e.force_tol}, {"kinetic_tol", e.kinetic_tol}};
+  write_file_atomic(stem + ".summary.json", [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
+  r.exit_status = ok ? 0 : 2;
+  r.state = std::move(state);
+  return r;
+}
+
+// --- prepare ---------------------------------------------------------------------
+
+namespace {
+
+json prepared_to_json(char protocol, std::uint64_t seed, const md::PreparedState& r) {
+  const auto& st = r.stats;
+  const double P = st["pressure"].get<double>();
+  return {{"protocol", std::string(1, protocol)}, {"seed", seed}, {"pressure_target", r.pressure},
+          {"file", r.file}, {"equilibrium", r.equilibrium}, {"reused", r.reused},
+          {"solid_fraction", st["solid_fraction"]}, {"z", st["coordination"]["z"]},
+          {"z_star", st["coordination"]["z_star"]},
+          {"rattler_fraction", st["coordination"]["rattler_fraction"]}, {"pressure", P},
+          {"kappa", st["kappa"]}, {"kappa_paper", st["kappa_paper"]}, {"residuals", st["residuals"]},
+          {"sizes", st["sizes"]}, {"size_classes", st["coordination"]["size_classes"]},
+          {"steps", r.steps}, {"wall_seconds", r.wall_seconds}};
+}
+
+// OUT/summary.json as an earlier run left it (an empty object if none or unreadable).
+json read_prepare_summary(const fs::path& path) {
+  if (!fs::exists(path)) return json::object();
+  std::ifstream in(path);
+  json summary = json::parse(in, nullptr, false);
+  if (summary.is_discarded() || !summary.is_object()) return json::object();
+  return summary;
+}
+
+}  // namespace
+
+PrepareJobResult run_prepare(const PrepareOptions& opt, const Hooks& hooks) {
+  if (opt.protocol != "A" && opt.protocol != "C")
+    throw Error("--protocol: unknown protocol '" + opt.protocol + "' (known: A, C)");
+  md::PrepareOptions o;
+  if (!opt.size_distribution.empty()) o.sizes = parse_size_option(opt.size_distribution);
+  o.protocol = opt.protocol[0];
+  o.grains = opt.grains;
+  o.pressures = opt.pressures;
+  o.max_steps = opt.max_steps;
+  o.out_dir = opt.out;
+  o.stop_requested = hooks.stop;
+  if (hooks.on_progress) {
+    o.on_stage = [&](const md::PrepareStage& s) { hooks.on_progress(stage_event(s)); };
+    o.on_progress = [&](const md::Progress& p) { hooks.on_progress(progress_event("prepare", p)); };
+  }
+  o.md.control_inertia = 1e-2;  // the assembly's rate cap (compressions settle at kSettleInertia)
+  std::error_code ec;
+  fs::create_directories(opt.out, ec);
+  if (ec || !fs::is_directory(opt.out)) throw Error("--out: cannot create directory '" + opt.out + "'");
+  const fs::path summary_path = fs::path(opt.out) / "summary.json";
+  PrepareJobResult result;
+  json& summary = result.summary;
+  summary = read_prepare_summary(summary_path);
+  for (const auto seed : parse_seeds(opt.seeds)) {
+    o.seed = seed;
+    for (auto& r : md::prepare(o)) {
+      const std::string name = fs::path(r.file).filename().string();
+      summary[name] = prepared_to_json(o.protocol, seed, r);
+      if (r.equilibrium)  // the stage is done: forget the entry of its unfinished state
+        summary.erase(name.substr(0, name.size() - 6) + ".unfinished.state");
+      if (!r.equilibrium) result.exit_status = 2;
+      result.prepared.push_back(std::move(r));
+    }
+    write_file_atomic(summary_path.string(), [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
+    if (hooks.stop && *hooks.stop) break;
+  }
+  if (!result.prepared.empty()) result.state = read_state(result.prepared.back().file);
+  return result;
+}
+
+}  // namespace qg::study
