@@ -217,3 +217,128 @@ def capacity(state, *, progress=None, **options):
 
 __all__ += ["moduli", "static_path", "indeterminacy", "capacity",
             "Info", "Moduli", "StaticPath", "Indeterminacy", "Capacity", "Result"]
+
+
+# --- MD: gas, compress, prepare, triax ----------------------------------------------------------
+
+def _word(command, key, value):
+    """One option value as the command line writes it: numbers exactly (repr of a float reads
+    back bit-identical), lists comma-separated, paths as text."""
+    import numbers
+    if isinstance(value, (str, bytes, _os.PathLike)):
+        return _os.fsdecode(value)
+    if isinstance(value, bool):
+        raise TypeError(f"{command}(): {key} takes a value, not True/False")
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))
+    try:
+        items = list(value)
+    except TypeError:
+        raise TypeError(f"{command}(): {key}: cannot pass a {type(value).__name__}") from None
+    return ",".join(_word(command, key, v) for v in items)
+
+
+def _words(command, options):
+    """The command-line words of keyword arguments (strain_max=0.01 -> "--strain-max", "0.01"),
+    parsed in C++ by the command's own option parser: the same checks, the same messages. An
+    unknown keyword raises TypeError naming it; None (and an empty list) means "the default"."""
+    known = _q.md_keywords(command)  # name -> is a flag
+    words = []
+    for key, value in options.items():
+        if key not in known:
+            raise TypeError(f"{command}() got an unexpected keyword argument '{key}'")
+        option = "--" + key.replace("_", "-")
+        if value is None:
+            continue
+        if known[key]:
+            if value not in (True, False):
+                raise TypeError(f"{command}(): {key} is a flag: give True or False")
+            if value:
+                words.append(option)
+            continue
+        word = _word(command, key, value)
+        if word != "" or isinstance(value, (str, bytes, _os.PathLike)):
+            words += [option, word]
+    return words
+
+
+class MDResult(Result):
+    """Base of the MD results: ``to_dict()`` (the command's JSON summary), ``records`` (dict of
+    numpy arrays named like the CSV columns), ``state`` (the final State) and ``exit_status`` (the
+    CLI's: 0 goal reached, 2 not: budget ran out, stopped, sample lost)."""
+
+    def __init__(self, raw):
+        super().__init__(raw["summary"])
+        self.records = raw["records"]
+        self.state = raw["state"]
+        self.exit_status = raw["exit_status"]
+
+
+class Gas(MDResult):
+    """``quasigran gas``: a random gas; ``state`` (no summary, no records)."""
+
+
+class Compress(MDResult):
+    """``quasigran compress``: isotropic compression to equilibrium. ``records``: the history CSV
+    (time, solid_fraction, pressure, z, kinetic_energy)."""
+
+    def __init__(self, raw):
+        super().__init__(raw)
+        self.state_file = raw["state_file"]  #: OUT, or OUT's stem + .unfinished + extension
+
+    equilibrium = property(lambda self: self._summary["equilibrium"])
+
+
+class Prepare(MDResult):
+    """``quasigran prepare``: protocol A or C and the pressure ladder. ``to_dict()`` is
+    OUT/summary.json; ``files`` the states this call wrote or reused; ``state`` the last one."""
+
+    def __init__(self, raw):
+        super().__init__(raw)
+        self.files = raw["files"]
+
+
+class Triax(MDResult):
+    """``quasigran triax``: the MD triaxial test. ``records``: the CSV (time, eps_a, eps_v,
+    sigma_1..3, q_over_P, z, z_star, sliding_fraction, kinetic_energy, inertia_number, branch)."""
+
+    def __init__(self, raw):
+        super().__init__(raw)
+        self.end_reason = raw["end_reason"]
+
+    peak = property(lambda self: self._summary["peak_q_over_P"], doc="peak q/P while the sample was held")
+
+
+def gas(**options):
+    """A random non-overlapping gas (``quasigran gas``). Options: grains, solid_fraction, seed,
+    diameter, size_distribution, out (optional here: without it nothing is written)."""
+    return Gas(_q.gas(_words("gas", options)))
+
+
+def compress(state, *, progress=None, **options):
+    """Isotropic MD compression to equilibrium (``quasigran compress STATE --out OUT``). Options:
+    out (required), pressure, mu, zeta, max_steps, control_inertia, control_gain, dt_safety, ncc.
+    The input state is not changed; the result's ``state`` is the compressed one."""
+    return Compress(_q.compress(_state(state), _words("compress", options), progress))
+
+
+def prepare(*, progress=None, **options):
+    """Protocol A or C and the pressure ladder (``quasigran prepare --out DIR``). Options: out
+    (required), protocol, grains, seeds, pressures, max_steps, size_distribution."""
+    return Prepare(_q.prepare(_words("prepare", options), progress))
+
+
+def triax(state, *, progress=None, **options):
+    """The MD triaxial test (``quasigran triax STATE``). Options: inertia, strain_max,
+    reverse_at, pressure, zeta, mu, ncc, record_strain, control_bandwidth, max_steps, out
+    (default triax.csv), state_out, state_at_reversal, save_states_every, save_states_at,
+    save_states_prefix, relax_saved_states. The summary's "input" is the path given, or "<State>" for a
+    State."""
+    words = _words("triax", options)
+    source = _os.fsdecode(state) if isinstance(state, (str, bytes, _os.PathLike)) else "<State>"
+    return Triax(_q.triax(_state(state), source, words, progress))
+
+
+__all__ += ["gas", "compress", "prepare", "triax", "MDResult", "Gas", "Compress", "Prepare", "Triax"]
