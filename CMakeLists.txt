@@ -36,6 +36,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(GTest REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)   # scenes (src/io/scene.cpp)
 find_package(benchmark QUIET)
 
 set(QG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -63,11 +64,16 @@ target_include_directories(quasigran_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_options(quasigran_lib PRIVATE ${QG_WARNINGS})
 target_link_libraries(quasigran_lib PUBLIC Eigen3::Eigen SuiteSparse::SPQR SuiteSparse::UMFPACK
                       PkgConfig::IPOPT OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
+target_link_libraries(quasigran_lib PRIVATE tomlplusplus::tomlplusplus)
 
 file(GLOB QG_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/*.cpp ${PROJECT_SOURCE_DIR}/apps/commands/*.cpp)
 add_executable(quasigran ${QG_APP_SOURCES})
 target_include_directories(quasigran PRIVATE ${PROJECT_SOURCE_DIR}/apps)
-target_compile_definitions(quasigran PRIVATE QG_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
+# QG_PYTHON_DIR: where the build puts the Python package `quasigran` (run SCENE.py puts it on
+# PYTHONPATH).
+target_compile_definitions(quasigran PRIVATE QG_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
+                           QG_PYTHON_DIR="${CMAKE_BINARY_DIR}/python")
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_compile_options(quasigran PRIVATE ${QG_WARNINGS})
 target_link_libraries(quasigran PRIVATE quasigran_lib CLI11::CLI11)
 

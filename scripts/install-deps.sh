@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages Quasigran builds and tests with (skips apt when all are present).
 set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libsuitesparse-dev coinor-libipopt-dev
-          libgtest-dev libbenchmark-dev libopenblas0-pthread libcli11-dev nlohmann-json3-dev
+          libgtest-dev libbenchmark-dev libopenblas0-pthread libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
           python3-matplotlib lammps openmpi-bin)
 missing=()
 for p in "${packages[@]}"; do

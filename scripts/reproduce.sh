@@ -5,7 +5,7 @@
 # wall time of each study.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for scene in data/scenes/paper/*.scene; do
+for scene in data/scenes/paper/*.toml; do
   build/bin/quasigran run "$scene"
 done
 scripts/reproduction.py

@@ -114,7 +114,7 @@ def section(title):
 
 
 def missing(study):
-    out.extend([f"Not run: `results/paper/{study}` is missing (run `quasigran run data/scenes/paper/{study}.scene`).", ""])
+    out.extend([f"Not run: `results/paper/{study}` is missing (run `quasigran run data/scenes/paper/{study}.toml`).", ""])
 
 
 # ---- 1 and 10: A against C ---------------------------------------------------------------------

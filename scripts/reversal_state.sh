@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# SPEC §7 check 4 (issue 5): reruns the run of data/scenes/paper/reversal-c.scene (C-1-100000,
+# SPEC §7 check 4 (issue 5): reruns the run of data/scenes/paper/reversal-c.toml (C-1-100000,
 # N = 4000, I = 1e-5, zeta 0.7, mu 0.3, reversal at eps_a = 2e-3) with `triax` directly, saving the
 # state at the reversal and a copy relaxed at fixed axial strain, then `moduli` on that copy
 # (and on the raw snapshot, which it refuses: not in equilibrium). scripts/reproduction.py reads
@@ -27,7 +27,7 @@ s = json.load(open(run + ".summary.json"))
 entry = {"name": name, "csv": f"runs/{name}.csv", "protocol": "C", "seed": 1, "pressure": 1e5,
          "inertia": 1e-5, "zeta": 0.7, "ncc": False, "summary": s}
 j = json.load(open(idx)) if os.path.exists(idx) else {
-    "title": "C_load_reversal", "scene": "data/scenes/paper/reversal-c.scene", "plot_rescaled": False,
+    "title": "C_load_reversal", "scene": "data/scenes/paper/reversal-c.toml", "plot_rescaled": False,
     "plot_strain_max": 0.004, "runs": []}
 runs = [r for r in j["runs"] if r["name"] == name]
 if runs:

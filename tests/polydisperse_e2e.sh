@@ -15,15 +15,17 @@ spec=bidisperse:0.7e-3:1.4e-3:0.5
 "$qg" info states/A-2-100000.state --json > state.json
 "$qg" convert states/A-2-100000.state copy.data
 "$qg" info copy.data --json > copy.json
-cat > cmp.scene <<SCENE
-job     static_vs_md
-state   $root/data/states/poly/A-uniform-1-100000.state
-q_max   0.3
-dq      0.1
-inertia 1e-5
-out     cmp
+cat > cmp.toml <<SCENE
+job   = "static_vs_md"
+state = "$root/data/states/poly/A-uniform-1-100000.state"
+out   = "cmp"
+[static]
+q_max = 0.3
+dq    = 0.1
+[md]
+inertia = 1e-5
 SCENE
-"$qg" run cmp.scene > /dev/null
+"$qg" run cmp.toml > /dev/null
 /usr/bin/python3 - <<'PY'
 import json, sys
 s, c, r = (json.load(open(p)) for p in ("state.json", "copy.json", "cmp/static_vs_md.json"))

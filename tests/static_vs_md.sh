@@ -5,7 +5,7 @@ set -euo pipefail
 quasigran=$1 root=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 ln -s "$root/data" data
-"$quasigran" run "$root/tests/scenes/static_vs_md_small.scene"
+"$quasigran" run "$root/tests/scenes/static_vs_md_small.toml"
 /usr/bin/python3 - <<'PY'
 import json, sys
 r = json.load(open("static-vs-md-small/static_vs_md.json"))

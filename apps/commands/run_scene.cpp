@@ -1,302 +1,157 @@
-// run SCENE: a study described by a scene file (data/scenes/*.scene), run end to end.
-//   job compress  a random gas compressed to an isotropic equilibrium state (the default scene)
-//   job triax     MD triaxial tests over protocols x seeds x pressures x I x zeta x NCC, from
-//                 prepared states (prepared first when missing), with CSVs, an index and plots.
-// Runs whose results exist are not run again: a study can be stopped and restarted.
+// run SCENE: a scene end to end. A TOML scene (data/scenes/*.toml) runs through the library's
+// study::run_scene (jobs compress, triax, static_vs_md; docs/reference/scenes.md), with its
+// progress on stderr, its summary lines on stdout and its plots made by the scripts; a Python
+// scene (*.py) runs under python3 with the build tree's `quasigran` module on its path.
 #include "commands/command.hpp"
 #include "commands/progress.hpp"
-#include "quasigran/analysis/packing.hpp"
-#include "quasigran/io/path_output.hpp"
-#include "quasigran/io/scene.hpp"
-#include "quasigran/io/state_io.hpp"
-#include "quasigran/md/gas.hpp"
-#include "quasigran/md/prepare.hpp"
-#include "quasigran/md/triaxial.hpp"
-#include "quasigran/statics/incremental.hpp"
-#include "quasigran/statics/moduli.hpp"
+#include "quasigran/core/types.hpp"
+#include "quasigran/study/scene.hpp"
+#include "quasigran/study/scene_events.hpp"
 
-#include <algorithm>
-#include <cmath>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <memory>
+#include <string>
+#include <vector>
+
+extern char** environ;
 
 namespace qg::cli {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+namespace ev = study::scene_events;
 
 namespace {
 
-// The scene's `size_distribution` (SizeDistribution's text form), else equal spheres of
-// `diameter` (1 mm).
-SizeDistribution scene_sizes(const Scene& scene) {
-  if (!scene.has("size_distribution")) return SizeDistribution::monodisperse(scene.number("diameter", 1e-3));
-  try {
-    return SizeDistribution::parse(scene.text("size_distribution", ""));
-  } catch (const Error& e) {
-    throw Error(scene.where("size_distribution") + ": " + e.what());
+// One progress event of a scene job on stderr, in the wording of the solvers' printers
+// (progress.cpp) and of the study's own lines.
+void print_scene_event(const json& e) {
+  const std::string stage = e.value("stage", ""), event = e.value("event", "");
+  if ((stage == "compress" || stage == "prepare") && event == "progress") return print_md_progress(ev::md_progress_of(e));
+  if (stage == "prepare" && event == "stage") return print_prepare_stage(ev::prepare_stage_of(e));
+  if (stage == "triax" && event == "start") return print_triaxial_start(ev::triaxial_start_of(e));
+  if (stage == "triax" && event == "progress") return print_triaxial_progress(ev::triaxial_progress_of(e));
+  if (stage == "static path" && event == "progress") return print_path_progress(ev::path_progress_of(e));
+  if (stage == "study" && (event == "kept" || event == "run")) {
+    const std::string what = event == "kept" ? ": results exist, kept" : " from " + e.at("state").get<std::string>();
+    std::fprintf(stderr, "study: [%d/%zu] %s%s\n", e.at("run").get<int>(), e.at("runs").get<std::size_t>(),
+                 e.at("name").get<std::string>().c_str(), what.c_str());
+  } else if (stage == "study" && event == "preparing") {
+    std::fprintf(stderr, "study: preparing %s (protocol %s, seed %llu, %zu grains)\n",
+                 e.at("file").get<std::string>().c_str(), e.at("protocol").get<std::string>().c_str(),
+                 e.at("seed").get<unsigned long long>(), e.at("grains").get<std::size_t>());
+  } else if (stage == "static_vs_md" && event == "static") {
+    std::fprintf(stderr, "static: %s to q/P = %g in steps of %g\n", e.at("state").get<std::string>().c_str(),
+                 e.at("q_max").get<double>(), e.at("dq").get<double>());
+  } else if (stage == "static_vs_md" && event == "md") {
+    std::fprintf(stderr, "MD NCC: I = %g to eps_a = %.4g\n", e.at("inertia").get<double>(),
+                 e.at("strain_max").get<double>());
+  } else {
+    std::fprintf(stderr, "%s: %s\n", stage.c_str(), e.dump().c_str());
   }
 }
 
-int run_compress_scene(const Scene& scene) {
-  scene.require_known({"job", "grains", "seed", "solid_fraction", "diameter", "size_distribution", "pressure",
-                       "mu", "zeta", "max_steps", "control_inertia", "out"});
-  const long n = scene.integer("grains", 500);
-  if (n < 2) throw Error(scene.path() + ": 'grains' must be at least 2");
-  const fs::path out = fs::path(scene.text("out", "results/default"));
-  fs::create_directories(out);
-  if (scene.has("diameter") && scene.has("size_distribution"))
-    throw Error(scene.where("size_distribution") + ": give either 'diameter' or 'size_distribution'");
-  State state = md::random_gas(static_cast<std::size_t>(n), scene.number("solid_fraction", 0.3),
-                               static_cast<std::uint64_t>(scene.integer("seed", 1)), scene_sizes(scene));
-  CompressArgs a;
-  a.pressure = scene.number("pressure", 100e3);
-  a.mu = scene.number("mu", 0.0);
-  a.zeta = scene.number("zeta", 0.7);
-  a.max_steps = scene.integer("max_steps", 2'000'000);
-  a.control_inertia = scene.number("control_inertia", 1e-3);
-  const int rc = compress_and_save(state, a, (out / "state.state").string());
-  write_state(state, (out / "state.vtk").string());
-  print_info(state, false);
-  return rc;
+// A plotting script on its argument; a failure is a warning: the data files are complete.
+bool plot(const std::string& script, const std::string& arg) {
+  const std::string command = std::string(QG_SCRIPTS_DIR) + "/" + script + " '" + arg + "'";
+  if (std::system(command.c_str()) == 0) return true;
+  std::fprintf(stderr, "%swarning: plotting failed (%s)%s\n", script == "plot_study.py" ? "study: " : "",
+               command.c_str(), script == "plot_study.py" ? "; the CSVs are complete" : "");
+  return false;
 }
 
-// One triaxial test of a study.
-struct TriaxRun {
-  char protocol;
-  std::uint64_t seed;
-  double pressure, inertia, zeta;
-  bool ncc;
-  std::string source;  // the scene's `state` file stem, when it gives one
-  std::string name() const {
-    char buf[160];
-    if (source.empty())
-      std::snprintf(buf, sizeof buf, "%c-%llu-%g-I%g-zeta%g%s", protocol, static_cast<unsigned long long>(seed),
-                    pressure, inertia, zeta, ncc ? "-ncc" : "");
-    else
-      std::snprintf(buf, sizeof buf, "%s-I%g-zeta%g%s", source.c_str(), inertia, zeta, ncc ? "-ncc" : "");
-    return buf;
-  }
-};
-
-// The state a run starts from: the scene's `state`, or the prepared state of the protocol, seed
-// and pressure (its ladder is prepared when missing).
-std::string ensure_state(const Scene& scene, char protocol, std::uint64_t seed, double pressure) {
-  if (scene.has("state")) return scene.text("state", "");
-  const fs::path dir = scene.text("states", "results/states");
-  const fs::path file = dir / md::state_file_name(protocol, seed, pressure);
-  if (fs::exists(file)) return file.string();
-  md::PrepareOptions o;
-  o.protocol = protocol;
-  o.seed = seed;
-  o.grains = static_cast<std::size_t>(scene.integer("grains", 4000));
-  o.sizes = scene_sizes(scene);
-  o.out_dir = dir.string();
-  o.stop_requested = &g_stop;
-  o.on_stage = print_prepare_stage;
-  o.on_progress = print_md_progress;
-  o.md.control_inertia = 1e-2;
-  o.max_steps = scene.integer("prepare_max_steps", 3'000'000);
-  o.pressures.clear();
-  for (const double p : scene.numbers("ladder", {10e3, 31.6e3, 100e3, 316e3, 1e6}))
-    if (p <= pressure * (1 + 1e-12)) o.pressures.push_back(p);
-  if (o.pressures.empty() || std::abs(o.pressures.back() / pressure - 1) > 1e-9)
-    throw Error(scene.path() + ": pressure " + std::to_string(pressure) + " is not on the preparation ladder");
-  fs::create_directories(dir);
-  std::fprintf(stderr, "study: preparing %s (protocol %c, seed %llu, %zu grains)\n", file.c_str(), protocol,
-               static_cast<unsigned long long>(seed), o.grains);
-  const auto prepared = md::prepare(o);
-  if (prepared.empty() || !prepared.back().equilibrium || !fs::exists(file))
-    throw Error("study: preparation of " + file.string() + " did not reach equilibrium (rerun to resume)");
-  return file.string();
+int finish_compress(const study::SceneCompressResult& r) {
+  std::fprintf(stderr, "%s after %ld steps (%.1f s): wrote %s\n",
+               r.equilibrium ? "equilibrium" : (r.stopped ? "stopped" : "step budget exhausted, NOT in equilibrium"),
+               r.steps, r.wall_seconds, r.state_file.c_str());
+  print_info(r.state, false);
+  return r.equilibrium ? 0 : 2;
 }
 
-int run_triax_scene(const Scene& scene) {
-  scene.require_known({"job", "title", "state", "grains", "size_distribution", "seeds", "protocols", "pressures",
-                       "inertia", "zeta", "ncc",
-                       "mu", "strain_max", "reverse_at", "states", "ladder", "prepare_max_steps",
-                       "out", "plot_rescaled", "plot_strain_max", "control_bandwidth"});
-  if (scene.has("state") && !fs::exists(scene.text("state", "")))
-    throw Error(scene.where("state") + ": no such state file '" + scene.text("state", "") + "'");
-  const fs::path out = scene.text("out", "results/study");
-  fs::create_directories(out / "runs");
-  std::vector<TriaxRun> runs;
-  const auto seeds = parse_seeds(scene.text("seeds", "1"));
-  // With a `state`, that one state replaces the protocols x seeds x pressures product.
-  const std::string source = scene.has("state") ? fs::path(scene.text("state", "")).stem().string() : "";
-  const auto protocols = source.empty() ? scene.list("protocols", {"A"}) : std::vector<std::string>{"A"};
-  const auto ncc_list = scene.list("ncc", {"no"});
-  for (const auto& p : protocols) {
-    if (p != "A" && p != "C") throw Error(scene.path() + ": unknown protocol '" + p + "' (known: A, C)");
-    for (const auto seed : source.empty() ? seeds : std::vector<std::uint64_t>{0})
-      for (const double P : source.empty() ? scene.numbers("pressures", {100e3}) : std::vector<double>{0.0})
-        for (const double I : scene.numbers("inertia", {1e-3}))
-          for (const double zeta : scene.numbers("zeta", {0.7}))
-            for (const auto& ncc : ncc_list) {
-              if (ncc != "yes" && ncc != "no") throw Error(scene.path() + ": 'ncc' items are yes or no");
-              runs.push_back({p[0], seed, P, I, zeta, ncc == "yes", source});
-            }
-  }
-  md::TriaxialOptions test;
-  test.strain_max = scene.number("strain_max", 0.05);
-  test.reverse_at = scene.numbers("reverse_at", {});
-  test.control_bandwidth = scene.number("control_bandwidth", test.control_bandwidth);
-  test.stop_requested = &g_stop;
-  test.on_start = print_triaxial_start;
-  test.on_progress = print_triaxial_progress;
-  const double mu = scene.number("mu", 0.3);
-
-  json index = json::array();
-  int done = 0;
-  for (const auto& run : runs) {
-    if (g_stop) break;
-    const std::string name = run.name();
-    const fs::path csv = out / "runs" / (name + ".csv"), summary_path = out / "runs" / (name + ".summary.json");
-    json summary;
-    if (fs::exists(csv) && fs::exists(summary_path)) {
-      std::ifstream in(summary_path);
-      summary = json::parse(in);
-      std::fprintf(stderr, "study: [%d/%zu] %s: results exist, kept\n", ++done, runs.size(), name.c_str());
-    } else {
-      const std::string state_file = ensure_state(scene, run.protocol, run.seed, run.pressure);
-      State state = read_state(state_file);
-      state.material.mu = mu;
-      state.material.zeta = run.zeta;
-      std::fprintf(stderr, "study: [%d/%zu] %s from %s\n", ++done, runs.size(), name.c_str(), state_file.c_str());
-      md::Settings settings;
-      settings.ncc = run.ncc;
-      test.inertia = run.inertia;
-      test.pressure = 0;
-      const md::TriaxialResult r = md::run_triaxial(state, test, settings);
-      if (r.end_reason == "stopped") break;
-      summary = r.summary();
-      summary["state"] = state_file;
-      summary["grains"] = state.grains.size();
-      const json stats = describe(read_state(state_file));
-      summary["initial"] = {{"solid_fraction", stats["solid_fraction"]}, {"z_star", stats["coordination"]["z_star"]},
-                            {"kappa", stats["kappa"]}};
-      md::write_triaxial_csv(r.rows, csv.string());
-      write_file_atomic(summary_path.string(), [&](std::ostream& o) { o << summary.dump(2) << '\n'; });
-    }
-    index.push_back({{"name", name}, {"protocol", std::string(1, run.protocol)}, {"seed", run.seed},
-                     {"pressure", run.pressure}, {"inertia", run.inertia}, {"zeta", run.zeta},
-                     {"ncc", run.ncc}, {"csv", fs::relative(csv, out).string()}, {"summary", summary}});
-  }
-  const json study = {{"title", scene.text("title", out.filename().string())}, {"scene", scene.path()},
-                      {"plot_rescaled", scene.flag("plot_rescaled", false)},
-                      {"plot_strain_max", scene.number("plot_strain_max", test.strain_max)}, {"runs", index}};
-  const std::string index_path = (out / "index.json").string();
-  write_file_atomic(index_path, [&](std::ostream& o) { o << study.dump(2) << '\n'; });
-  if (g_stop) {
-    std::fprintf(stderr, "study: stopped; %zu of %zu runs done (run the scene again to go on)\n", index.size(), runs.size());
+int finish_triax_study(const study::TriaxStudyResult& r) {
+  if (r.stopped) {
+    std::fprintf(stderr, "study: stopped; %zu of %zu runs done (run the scene again to go on)\n", r.done, r.runs);
     return 2;
   }
-  const std::string plot = std::string(QG_SCRIPTS_DIR) + "/plot_study.py '" + index_path + "'";
-  if (std::system(plot.c_str()) != 0)
-    std::fprintf(stderr, "study: warning: plotting failed (%s); the CSVs are complete\n", plot.c_str());
-  std::fprintf(stderr, "study: %zu runs; index %s\n", index.size(), index_path.c_str());
+  plot("plot_study.py", r.index_path);
+  std::fprintf(stderr, "study: %zu runs; index %s\n", r.done, r.index_path.c_str());
   return 0;
 }
 
-// q/P of the first loading branch of an MD test at axial strain e (linear interpolation); NaN past it.
-double md_q_at(const std::vector<md::TriaxialRow>& rows, double e) {
-  for (std::size_t k = 1; k < rows.size() && rows[k].branch == 0; ++k)
-    if (rows[k - 1].eps_a <= e && e <= rows[k].eps_a && rows[k].eps_a > rows[k - 1].eps_a) {
-      const double t = (e - rows[k - 1].eps_a) / (rows[k].eps_a - rows[k - 1].eps_a);
-      return rows[k - 1].q_over_p + t * (rows[k].q_over_p - rows[k - 1].q_over_p);
-    }
-  return std::nan("");
-}
-
-// The static solver's regime I prediction on one state beside its MD NCC cross-check: both paths,
-// E_m from `moduli` against MD's initial slope, the largest difference in q/P at equal eps_a.
-int run_static_vs_md_scene(const Scene& scene) {
-  scene.require_known({"job", "state", "q_max", "dq", "inertia", "zeta", "out"});
-  const std::string state_file = scene.text("state", "data/states/A-1-100000.state");
-  const fs::path out = scene.text("out", "results/default");
-  fs::create_directories(out);
-  const State initial = read_state(state_file);
-
-  statics::ModuliSettings ms;
-  ms.strains = statics::StrainDofs::Diagonal;
-  statics::ModuliSolver moduli(ms);
-  moduli.compute(initial);
-  if (moduli.info() != Eigen::Success) throw Error("moduli: the condensation failed on " + state_file);
-  const double E_m = moduli.result().exact.E_m;
-
-  statics::PathSettings ps;
-  ps.q_max = scene.number("q_max", 0.8);
-  ps.dq = scene.number("dq", 0.05);
-  ps.stop_requested = &g_stop;
-  ps.on_progress = print_path_progress;
-  std::fprintf(stderr, "static: %s to q/P = %g in steps of %g\n", state_file.c_str(), ps.q_max, ps.dq);
-  const statics::PathResult path = statics::StaticPath(ps).run(initial);
-  write_path_csv(path, (out / "static.csv").string());
-
-  State md_state = initial;
-  md_state.material.zeta = scene.number("zeta", 0.7);
-  md::Settings settings;
-  settings.ncc = true;
-  md::TriaxialOptions test;
-  test.inertia = scene.number("inertia", 1e-5);
-  test.strain_max = 1.05 * path.records.back().eps_a;
-  test.stop_requested = &g_stop;
-  test.on_start = print_triaxial_start;
-  test.on_progress = print_triaxial_progress;
-  std::fprintf(stderr, "MD NCC: I = %g to eps_a = %.4g\n", test.inertia, test.strain_max);
-  const md::TriaxialResult md_run = md::run_triaxial(md_state, test, settings);
-  md::write_triaxial_csv(md_run.rows, (out / "md_ncc.csv").string());
-  const nlohmann::json md_summary = md_run.summary();
-
-  double worst = 0, worst_at = 0;
-  for (const auto& rec : path.records) {
-    const double q_md = md_q_at(md_run.rows, rec.eps_a);
-    if (std::isfinite(q_md) && std::abs(q_md - rec.q_over_P) > worst) worst = std::abs(q_md - rec.q_over_P), worst_at = rec.q_over_P;
-  }
-  const double e_md = md_summary["initial_tangent_modulus"].is_number() ? md_summary["initial_tangent_modulus"].get<double>() : std::nan("");
-  const json report = {{"state", state_file},
-                       {"static", {{"end", statics::to_string(path.end)}, {"reason", path.reason}, {"q_over_P_end", path.q_end},
-                                   {"eps_a_end", path.records.back().eps_a}, {"eps_v_end", path.records.back().eps_v},
-                                   {"increments", path.records.size() - 1}, {"seconds", path.seconds}}},
-                       {"md_ncc", {{"inertia", test.inertia}, {"steps", md_run.steps}, {"seconds", md_run.wall_seconds},
-                                   {"initial_tangent_modulus", md_summary["initial_tangent_modulus"]}}},
-                       {"E_m_static", E_m},
-                       {"E_m_over_md_initial_slope", E_m / e_md},
-                       {"max_abs_q_over_P_difference", worst},
-                       {"at_q_over_P", worst_at}};
-  write_file_atomic((out / "static_vs_md.json").string(), [&](std::ostream& o) { o << report.dump(2) << '\n'; });
-  const std::string plot = std::string(QG_SCRIPTS_DIR) + "/plot_static_vs_md.py '" + out.string() + "'";
-  if (std::system(plot.c_str()) != 0) std::fprintf(stderr, "warning: plotting failed (%s)\n", plot.c_str());
-  std::printf("state            %s\n", state_file.c_str());
+int finish_static_vs_md(const study::StaticVsMdResult& r) {
+  const fs::path out = r.out;
+  plot("plot_static_vs_md.py", out.string());
+  const auto& last = r.path.records.back();
+  const auto& a = r.agreement;
+  std::printf("state            %s\n", r.report.at("state").get<std::string>().c_str());
   std::printf("static solver    %s at q/P = %.4f: eps_a %.5g, eps_v %.5g, %zu increments, %.1f s\n",
-              statics::to_string(path.end), path.q_end, path.records.back().eps_a, path.records.back().eps_v,
-              path.records.size() - 1, path.seconds);
-  std::printf("MD NCC           I = %g, %ld steps, %.1f s\n", test.inertia, md_run.steps, md_run.wall_seconds);
-  std::printf("E_m              %.5g MPa (moduli) vs %.5g MPa (MD initial slope): ratio %.4f\n", E_m / 1e6, e_md / 1e6, E_m / e_md);
-  std::printf("agreement        max |q/P static - q/P MD| = %.4f (at q/P = %.3f) over the static path\n", worst, worst_at);
+              statics::to_string(r.path.end), r.path.q_end, last.eps_a, last.eps_v, r.path.records.size() - 1,
+              r.path.seconds);
+  std::printf("MD NCC           I = %g, %ld steps, %.1f s\n", r.md_inertia, r.md.steps, r.md.wall_seconds);
+  std::printf("E_m              %.5g MPa (moduli) vs %.5g MPa (MD initial slope): ratio %.4f\n", a.E_m / 1e6,
+              a.md_slope / 1e6, a.ratio);
+  std::printf("agreement        max |q/P static - q/P MD| = %.4f (at q/P = %.3f) over the static path\n",
+              a.max_abs_q_difference, a.at_q_over_P);
   std::printf("figure           %s\n", (out / "static_vs_md.png").c_str());
-  return path.end == statics::PathEnd::ReachedQmax ? 0 : 2;
+  return r.reached_q_max() ? 0 : 2;
 }
 
-int run_scene(const std::string& path) {
-  const Scene scene = Scene::read(path);
-  const std::string job = scene.text("job", "compress");
-  if (job == "compress") return run_compress_scene(scene);
-  if (job == "triax") return run_triax_scene(scene);
-  if (job == "static_vs_md") return run_static_vs_md_scene(scene);
-  throw Error(path + ": unknown job '" + job + "' (known: compress, triax, static_vs_md)");
+// A Python scene: python3 SCENE with the build tree's python package directory (QG_PYTHON_DIR,
+// where the `quasigran` module is built) first on PYTHONPATH; an installed build has no such
+// directory and leaves PYTHONPATH alone (the module is then found where it was installed).
+// Returns the script's exit status (128 + the signal when a signal ended it).
+int run_python_scene(const std::string& path) {
+  if (!fs::exists(path)) throw Error("cannot open scene file '" + path + "'");
+  std::vector<std::string> env;
+  const char* old = std::getenv("PYTHONPATH");
+  for (char** e = environ; *e; ++e)
+    if (std::strncmp(*e, "PYTHONPATH=", 11) != 0) env.emplace_back(*e);
+  const std::string dir = QG_PYTHON_DIR;
+  std::string pythonpath = fs::is_directory(dir) ? dir : "";
+  if (old && *old) pythonpath += (pythonpath.empty() ? "" : ":") + std::string(old);
+  if (!pythonpath.empty()) env.push_back("PYTHONPATH=" + pythonpath);
+  std::vector<char*> envp;
+  for (auto& e : env) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  std::string python = "python3", script = path;
+  char* argv[] = {python.data(), script.data(), nullptr};
+  pid_t pid = 0;
+  if (const int err = posix_spawnp(&pid, "python3", nullptr, nullptr, argv, envp.data()))
+    throw Error("run: cannot start python3 for the Python scene '" + path + "': " + std::strerror(err) +
+                (err == ENOENT ? " (python3 is not on PATH)" : ""));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) throw Error(std::string("run: waiting for python3: ") + std::strerror(errno));
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WEXITSTATUS(status);
+}
+
+int run_toml_scene(const std::string& path) {
+  study::Hooks hooks;
+  hooks.on_progress = print_scene_event;
+  hooks.stop = &g_stop;
+  const study::SceneOutcome o = study::run_scene(path, hooks);
+  if (const auto* c = std::get_if<study::SceneCompressResult>(&o.result)) return finish_compress(*c);
+  if (const auto* t = std::get_if<study::TriaxStudyResult>(&o.result)) return finish_triax_study(*t);
+  return finish_static_vs_md(std::get<study::StaticVsMdResult>(o.result));
 }
 
 }  // namespace
 
 Command add_run_command(CLI::App& app) {
   auto input = std::make_shared<std::string>();
-  auto* cmd = app.add_subcommand("run", "run a scene file end to end");
-  cmd->add_option("SCENE", *input, "scene file (data/scenes/*.scene)")->required();
-  return {cmd, [input] { return run_scene(*input); }};
+  auto* cmd = app.add_subcommand("run", "run a scene end to end: a TOML scene file or a Python script");
+  cmd->add_option("SCENE", *input, "scene file (data/scenes/*.toml) or Python script (*.py)")->required();
+  return {cmd, [input] {
+            return fs::path(*input).extension() == ".py" ? run_python_scene(*input) : run_toml_scene(*input);
+          }};
 }
 
 }  // namespace qg::cli
