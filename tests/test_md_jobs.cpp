@@ -1,6 +1,7 @@
 // The MD jobs (study/md_jobs.hpp): their tables write the same bytes as the md CSV writers, a
 // stopped compression leaves its .unfinished state and says so, the events carry what the CLI
 // prints, and bad option values are refused with the option's name.
+#include "quasigran/study/events.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/md/gas.hpp"
 #include "quasigran/study/md_jobs.hpp"
@@ -84,15 +85,15 @@ TEST(MdJobs, EventsRoundTripTheCliFigures) {
   p.contacts = 321;
   p.equilibrium.force = 2e-4;
   p.steps_per_second = 1e5;
-  const auto e = study::progress_event("compress", p);
+  const auto e = study::events::md_progress("compress", p);
   EXPECT_EQ(e["stage"], "compress");
-  EXPECT_EQ(md::format_progress(study::progress_from_event(e)), md::format_progress(p));
+  EXPECT_EQ(md::format_progress(study::events::md_progress_of(e)), md::format_progress(p));
   md::PrepareStage s;
   s.kind = md::PrepareStage::Kind::Mixed;
   s.protocol = 'C';
   s.seed = 4;
   s.collisions_per_grain = 50.5;
-  EXPECT_EQ(md::format_prepare_stage(study::stage_from_event(study::stage_event(s))), md::format_prepare_stage(s));
+  EXPECT_EQ(md::format_prepare_stage(study::events::prepare_stage_of(study::events::prepare_stage(s))), md::format_prepare_stage(s));
 }
 
 TEST(MdJobs, BadValuesNameTheirOption) {

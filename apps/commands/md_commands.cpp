@@ -1,6 +1,7 @@
 // compress and prepare: the MD preparation of isotropic states (the jobs: study/md_jobs.hpp).
 #include "commands/command.hpp"
 #include "commands/md_options.hpp"
+#include "quasigran/study/events.hpp"
 #include "quasigran/core/state.hpp"
 #include "quasigran/io/state_io.hpp"
 
@@ -19,9 +20,9 @@ SizeDistribution parse_size_option(const std::string& text) { return study::pars
 void print_md_event(const json& e) {
   const std::string kind = e.value("kind", "");
   if (kind == "progress")
-    std::fprintf(stderr, "%s\n", md::format_progress(study::progress_from_event(e)).c_str());
+    std::fprintf(stderr, "%s\n", md::format_progress(study::events::md_progress_of(e)).c_str());
   else if (kind == "stage")
-    std::fprintf(stderr, "%s\n", md::format_prepare_stage(study::stage_from_event(e)).c_str());
+    std::fprintf(stderr, "%s\n", md::format_prepare_stage(study::events::prepare_stage_of(e)).c_str());
 }
 
 int compress_and_save(State& state, const study::CompressOptions& options, const std::string& out) {

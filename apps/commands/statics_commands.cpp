@@ -1,6 +1,7 @@
 // moduli (and static): the static solver on a fixed contact network (SPEC §5).
 #include "commands/command.hpp"
 #include "commands/progress.hpp"
+#include "quasigran/study/events.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/study/statics_jobs.hpp"
 
@@ -76,16 +77,7 @@ namespace {
 // The static path's progress event (study::run_static_path) as the line print_path_progress prints.
 void print_static_event(const nlohmann::json& e) {
   if (e.value("stage", "") != "static path") return;
-  statics::PathProgress p;
-  p.increment = e["increment"].get<std::size_t>();
-  p.q_over_P = e["q_over_P"].get<double>();
-  p.eps_a = e["eps_a"].get<double>();
-  p.eps_v = e["eps_v"].get<double>();
-  p.n_sliding = e["n_sliding"].get<int>();
-  p.n_open = e["n_open"].get<int>();
-  p.seconds = e["seconds"].get<double>();
-  p.seconds_left = e["seconds_left"].get<double>();
-  print_path_progress(p);
+  print_path_progress(study::events::path_progress_of(e));
 }
 
 // What `static` prints on stdout once the path ran.

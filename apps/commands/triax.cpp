@@ -2,6 +2,7 @@
 // study::run_triax in study/md_jobs.hpp).
 #include "commands/command.hpp"
 #include "commands/md_options.hpp"
+#include "quasigran/study/events.hpp"
 #include "quasigran/io/state_io.hpp"
 
 #include <cstdio>
@@ -21,9 +22,9 @@ void print_triax_event(const json& e) {
     std::fprintf(stderr, "triax: warning: the initial state is not in equilibrium (max |F|/(a^2 P) = %.2e)\n",
                  max_force);
   } else if (kind == "start") {
-    std::fprintf(stderr, "%s\n", md::format_triaxial_start(study::triaxial_start_from_event(e)).c_str());
+    std::fprintf(stderr, "%s\n", md::format_triaxial_start(study::events::triaxial_start_of(e)).c_str());
   } else if (kind == "progress") {
-    std::fprintf(stderr, "%s\n", md::format_triaxial_progress(study::triaxial_progress_from_event(e)).c_str());
+    std::fprintf(stderr, "%s\n", md::format_triaxial_progress(study::events::triaxial_progress_of(e)).c_str());
   } else if (kind == "snapshot") {
     std::string base = e["file"].get<std::string>();
     base.resize(base.size() - 6);  // without ".state"

@@ -5,6 +5,7 @@
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/md/gas.hpp"
+#include "quasigran/study/events.hpp"
 
 #include <algorithm>
 #include <filesystem>
@@ -16,79 +17,6 @@ namespace qg::study {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-// --- events ------------------------------------------------------------------
-
-json progress_event(const char* stage, const md::Progress& p) {
-  const auto& e = p.equilibrium;
-  return {{"stage", stage},
-          {"kind", "progress"},
-          {"steps", p.steps},
-          {"time", p.time},
-          {"wall_seconds", p.wall_seconds},
-          {"steps_per_second", p.steps_per_second},
-          {"pressure", p.pressure},
-          {"solid_fraction", p.solid_fraction},
-          {"contacts", p.contacts},
-          {"equilibrium", {{"force", e.force}, {"torque", e.torque}, {"kinetic", e.kinetic}, {"stress", e.stress}}}};
-}
-
-md::Progress progress_from_event(const json& j) {
-  md::Progress p;
-  p.steps = j.at("steps").get<long>();
-  p.time = j.at("time").get<double>();
-  p.wall_seconds = j.at("wall_seconds").get<double>();
-  p.steps_per_second = j.at("steps_per_second").get<double>();
-  p.pressure = j.at("pressure").get<double>();
-  p.solid_fraction = j.at("solid_fraction").get<double>();
-  p.contacts = j.at("contacts").get<std::size_t>();
-  const auto& e = j.at("equilibrium");
-  p.equilibrium.force = e.at("force").get<double>();
-  p.equilibrium.torque = e.at("torque").get<double>();
-  p.equilibrium.kinetic = e.at("kinetic").get<double>();
-  p.equilibrium.stress = e.at("stress").get<double>();
-  return p;
-}
-
-namespace {
-const char* stage_kind_name(md::PrepareStage::Kind k) {
-  switch (k) {
-    case md::PrepareStage::Kind::Gas: return "gas";
-    case md::PrepareStage::Kind::Mixed: return "mixed";
-    case md::PrepareStage::Kind::Compressing: break;
-  }
-  return "compressing";
-}
-}  // namespace
-
-json stage_event(const md::PrepareStage& s) {
-  return {{"stage", "prepare"},
-          {"kind", "stage"},
-          {"step", stage_kind_name(s.kind)},
-          {"protocol", std::string(1, s.protocol)},
-          {"seed", s.seed},
-          {"grains", s.grains},
-          {"collisions_per_grain", s.collisions_per_grain},
-          {"pressure", s.pressure},
-          {"mu", s.mu},
-          {"resumed", s.resumed}};
-}
-
-md::PrepareStage stage_from_event(const json& j) {
-  md::PrepareStage s;
-  const std::string step = j.at("step").get<std::string>();
-  s.kind = step == "gas"     ? md::PrepareStage::Kind::Gas
-           : step == "mixed" ? md::PrepareStage::Kind::Mixed
-                             : md::PrepareStage::Kind::Compressing;
-  s.protocol = j.at("protocol").get<std::string>().at(0);
-  s.seed = j.at("seed").get<std::uint64_t>();
-  s.grains = j.at("grains").get<std::size_t>();
-  s.collisions_per_grain = j.at("collisions_per_grain").get<double>();
-  s.pressure = j.at("pressure").get<double>();
-  s.mu = j.at("mu").get<double>();
-  s.resumed = j.at("resumed").get<bool>();
-  return s;
-}
 
 // --- tables --------------------------------------------------------------------
 
@@ -187,7 +115,7 @@ CompressJobResult run_compress(State state, const CompressOptions& o, const Hook
   md::RunOptions run;
   run.max_steps = o.max_steps;
   run.stop_requested = hooks.stop;
-  if (hooks.on_progress) run.on_progress = [&](const md::Progress& p) { hooks.on_progress(progress_event("compress", p)); };
+  if (hooks.on_progress) run.on_progress = [&](const md::Progress& p) { hooks.on_progress(events::md_progress("compress", p)); };
   CompressJobResult r;
   r.md = md::compress_isotropic(state, o.pressure, settings, run);
   const fs::path path(o.out);
@@ -254,8 +182,8 @@ PrepareJobResult run_prepare(const PrepareOptions& opt, const Hooks& hooks) {
   o.out_dir = opt.out;
   o.stop_requested = hooks.stop;
   if (hooks.on_progress) {
-    o.on_stage = [&](const md::PrepareStage& s) { hooks.on_progress(stage_event(s)); };
-    o.on_progress = [&](const md::Progress& p) { hooks.on_progress(progress_event("prepare", p)); };
+    o.on_stage = [&](const md::PrepareStage& s) { hooks.on_progress(events::prepare_stage(s)); };
+    o.on_progress = [&](const md::Progress& p) { hooks.on_progress(events::md_progress("prepare", p)); };
   }
   o.md.control_inertia = 1e-2;  // the assembly's rate cap (compressions settle at kSettleInertia)
   std::error_code ec;

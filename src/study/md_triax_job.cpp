@@ -2,6 +2,7 @@
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/study/md_jobs.hpp"
+#include "quasigran/study/events.hpp"
 
 #include <cstdio>
 #include <filesystem>
@@ -14,20 +15,6 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 namespace {
-
-json triaxial_start_event(const md::TriaxialStart& s) {
-  return {{"stage", "triax"},          {"kind", "start"},
-          {"pressure", s.pressure},    {"inertial_time", s.inertial_time},
-          {"rate", s.rate},            {"lateral_modulus", s.lateral_modulus},
-          {"wave_crossing", s.wave_crossing}};
-}
-
-json triaxial_progress_event(const md::TriaxialProgress& p) {
-  return {{"stage", "triax"},      {"kind", "progress"},
-          {"eps_a", p.eps_a},      {"q_over_P", p.q_over_p},
-          {"eps_v", p.eps_v},      {"steps_per_second", p.steps_per_second},
-          {"seconds_left", p.seconds_left}};
-}
 
 // Writes the snapshots the test hands over: PREFIX-K.state (reversal K) or PREFIX-NNNN.state
 // (path point NNNN), the raw MD state; with relax_steps > 0 also PREFIX-....relaxed.state,
@@ -126,26 +113,6 @@ void check_triax_options(const TriaxOptions& a, bool path_snapshots) {
 
 }  // namespace
 
-md::TriaxialStart triaxial_start_from_event(const json& j) {
-  md::TriaxialStart s;
-  s.pressure = j.at("pressure").get<double>();
-  s.inertial_time = j.at("inertial_time").get<double>();
-  s.rate = j.at("rate").get<double>();
-  s.lateral_modulus = j.at("lateral_modulus").get<double>();
-  s.wave_crossing = j.at("wave_crossing").get<double>();
-  return s;
-}
-
-md::TriaxialProgress triaxial_progress_from_event(const json& j) {
-  md::TriaxialProgress p;
-  p.eps_a = j.at("eps_a").get<double>();
-  p.q_over_p = j.at("q_over_P").get<double>();
-  p.eps_v = j.at("eps_v").get<double>();
-  p.steps_per_second = j.at("steps_per_second").get<double>();
-  p.seconds_left = j.at("seconds_left").get<double>();
-  return p;
-}
-
 TriaxJobResult run_triax(State state, const std::string& input, const TriaxOptions& a, const Hooks& hooks) {
   const bool path_snapshots = a.save_states_every > 0 || !a.save_states_at.empty();
   check_triax_options(a, path_snapshots);
@@ -173,8 +140,8 @@ TriaxJobResult run_triax(State state, const std::string& input, const TriaxOptio
   test.snapshot_at = a.save_states_at;
   test.stop_requested = hooks.stop;
   if (hooks.on_progress) {
-    test.on_start = [&](const md::TriaxialStart& s) { hooks.on_progress(triaxial_start_event(s)); };
-    test.on_progress = [&](const md::TriaxialProgress& p) { hooks.on_progress(triaxial_progress_event(p)); };
+    test.on_start = [&](const md::TriaxialStart& s) { hooks.on_progress(events::triaxial_start(s)); };
+    test.on_progress = [&](const md::TriaxialProgress& p) { hooks.on_progress(events::triaxial_progress(p)); };
   }
   const double P_test = P > 0 ? P : 1.0;  // run_triaxial refuses P <= 0 itself
   SnapshotWriter at_reversal(a.state_at_reversal, P_test, a.relax_saved_states, settings, hooks);

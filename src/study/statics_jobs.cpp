@@ -1,5 +1,6 @@
 // The static solver's jobs (quasigran/study/statics_jobs.hpp): moduli and the static path.
 #include "quasigran/study/statics_jobs.hpp"
+#include "quasigran/study/events.hpp"
 
 #include "option_checks.hpp"
 
@@ -84,11 +85,7 @@ StaticPathJobResult run_static_path(const State& state, const StaticPathOptions&
   statics::PathSettings set = out.settings;
   set.stop_requested = hooks.stop;
   if (hooks.on_progress)
-    set.on_progress = [&hooks](const statics::PathProgress& p) {
-      hooks.on_progress({{"stage", "static path"}, {"increment", p.increment}, {"q_over_P", p.q_over_P},
-                         {"eps_a", p.eps_a}, {"eps_v", p.eps_v}, {"n_sliding", p.n_sliding},
-                         {"n_open", p.n_open}, {"seconds", p.seconds}, {"seconds_left", p.seconds_left}});
-    };
+    set.on_progress = [&hooks](const statics::PathProgress& p) { hooks.on_progress(events::path_progress(p)); };
   out.result = statics::StaticPath(set).run(state);
   const statics::PathResult& r = out.result;
   out.summary = qg::to_json(r, out.settings);

@@ -129,12 +129,7 @@ std::vector<std::uint64_t> parse_seeds(const std::string& text);
 // SizeDistribution::parse, its Error prefixed with "--size-distribution: ".
 SizeDistribution parse_size_option(const std::string& text);
 
-// The progress events above, and back (the CLI formats them with md::format_progress & co.).
-nlohmann::json progress_event(const char* stage, const md::Progress& p);
-md::Progress progress_from_event(const nlohmann::json& e);
-nlohmann::json stage_event(const md::PrepareStage& s);
-md::PrepareStage stage_from_event(const nlohmann::json& e);
-md::TriaxialStart triaxial_start_from_event(const nlohmann::json& e);
-md::TriaxialProgress triaxial_progress_from_event(const nlohmann::json& e);
+// The progress events (study/events.hpp) are events::md_progress (stage "compress", "prepare"),
+// events::prepare_stage, events::triaxial_start and events::triaxial_progress.
 
 }  // namespace qg::study
