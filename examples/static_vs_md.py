@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The default scene (data/scenes/default.scene) in Python: the static solver's path of a fixed
+"""The default scene (data/scenes/default.toml) in Python: the static solver's path of a fixed
 contact network beside the MD triaxial test with no contact creation (NCC) from the same shipped
 500-grain state at 100 kPa; q/P to 0.8 in steps of 0.05, I = 1e-5, zeta = 0.7. Prints E_m against
 MD's initial slope and the largest q/P difference; writes results/default-py/. From the repository
