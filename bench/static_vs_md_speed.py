@@ -214,7 +214,11 @@ def main():
           f"max rel. eps_v diff at equal q (q/P >= 0.1) {agreement['max_rel_eps_v_diff']:.4f}; "
           f"E_m {e_m / 1e6:.2f} MPa, MD initial slope {slope / 1e6:.2f} MPa, ratio {e_m / slope:.4f}")
 
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError:  # the table and agreement.json are written; the figure needs matplotlib
+        print("no matplotlib: figure not drawn", file=sys.stderr)
+        return
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4.5))

@@ -222,8 +222,19 @@ struct Workspace {
   int lu_solves = 0;
   int continuation_iterations = 0;
   double assembly_seconds = 0;
+  double evaluate_seconds = 0;
+  int evaluations = 0, newton_iterations = 0;
   Workspace(const Network& net, const Eigen::VectorXd& s) : assembler(net), solver(assembler.pattern(), s) {}
 };
+
+// evaluate(), timed and counted in the workspace (PathResult's profile).
+Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, double a, double P, Workspace& ws) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Trial t = evaluate(b, dq, load, a, P);
+  ws.evaluate_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ++ws.evaluations;
+  return t;
+}
 
 // Rows of R in the Newton residual's units: force / a^2 P, torque / a^3 P, stress / P.
 Eigen::VectorXd residual_scale(const Network& net, double a, double P) {
@@ -264,7 +275,13 @@ bool tangent_step(const Base& b, const Trial& t, const Loading& load, const Path
   ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
   // Forcing term (inexact Newton): loose while the residual is large (the statuses still change,
   // an accurate solve of a tangent about to change is wasted), 1e-4 near the solution.
-  const double forcing = t.scaled > 1e-2 ? 1e-1 : (t.scaled > 1e-3 ? 1e-2 : 1e-4);
+  // Near the end no more than the Newton tolerance needs: a tenth of it after the step (looser
+  // than 1e-4 only below 1000 x tolerance, 1e-6, where the statuses have settled and the stall
+  // rule would accept the point anyway; 12% fewer GMRES iterations on A-1-100000 x 8,
+  // docs/log/2026-12-17-static-speed.md).
+  double forcing = t.scaled > 1e-2 ? 1e-1 : (t.scaled > 1e-3 ? 1e-2 : 1e-4);
+  if (set.adaptive_forcing && t.scaled <= 1e-3)
+    forcing = std::max(forcing, std::min(1e-2, 0.1 * set.tolerance / std::max(t.scaled, 1e-300)));
   li = ws.solver.solve(ws.exact, ws.approx, t.R, step, forcing);
   if (!li.converged || !step.allFinite()) {
     ++ws.lu_solves;
@@ -307,7 +324,7 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
       res.singular = true;
       return;
     }
-    Trial next = evaluate(b, t.dq + step, load, a, P);
+    Trial next = evaluate(b, t.dq + step, load, a, P, ws);
     ++res.iterations;
     if (next.scaled < best.scaled) best = next;
     if (!(next.merit < t.merit)) {  // too long a step for the model: more damping, same point
@@ -331,12 +348,12 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
   const DofLayout& d = b.net.dofs;
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(d.size());
   if (load.axis1_fixed) dq[d.strain(0)] = load.e1;
-  Trial t = evaluate(b, dq, load, a, P);
+  Trial t = evaluate(b, dq, load, a, P, ws);
   // Predictor: the previous increment, scaled to this one, when it starts closer than dq = 0.
   if (guess.size() == dq.size()) {
     Eigen::VectorXd g = guess;
     if (load.axis1_fixed) g[d.strain(0)] = load.e1;
-    Trial tg = evaluate(b, g, load, a, P);
+    Trial tg = evaluate(b, g, load, a, P, ws);
     if (tg.scaled < t.scaled) t = std::move(tg);
   }
   // Inexact Newton: each step solves the consistent tangent by GMRES preconditioned with a CHOLMOD
@@ -348,6 +365,7 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       break;
     }
     res.iterations = it + 1;
+    ++ws.newton_iterations;
     Eigen::VectorXd step;
     LinearSolveInfo li;
     if (!tangent_step(b, t, load, set, a, 0.0, ws, step, li)) {
@@ -356,10 +374,10 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
     }
     // Backtracking: accept the first fraction that lowers the scaled residual.
     double lambda = 1;
-    Trial next = evaluate(b, t.dq + step, load, a, P);
+    Trial next = evaluate(b, t.dq + step, load, a, P, ws);
     for (int ls = 0; ls < 6 && !(next.scaled < t.scaled); ++ls) {
       lambda *= 0.5;
-      next = evaluate(b, t.dq + lambda * step, load, a, P);
+      next = evaluate(b, t.dq + lambda * step, load, a, P, ws);
     }
     // Stalled below the acceptable level (linear convergence at a kink): accept.
     if (next.scaled < set.stall_tolerance && next.scaled > 0.5 * t.scaled) {
@@ -673,6 +691,10 @@ void add_counts(const Workspace& ws, PathResult& out) {
   out.factor_seconds += ws.solver.factor_seconds();
   out.gmres_seconds += ws.solver.gmres_seconds();
   out.assembly_seconds += ws.assembly_seconds;
+  out.precondition_seconds += ws.solver.precondition_seconds();
+  out.evaluate_seconds += ws.evaluate_seconds;
+  out.evaluations += ws.evaluations;
+  out.newton_iterations += ws.newton_iterations;
 }
 
 // The size of the axial strain increment expected to change sigma_1 by `gain` (Pa), from the
@@ -1048,7 +1070,9 @@ bool PathRunner::record(const NewtonOutcome& nw, const Loading& l, long relax_md
   last_relaxed_ = relax_md_steps > 0;
   last_step_ = step_;
   last_direction_ = direction_;
+  const auto tv = std::chrono::steady_clock::now();
   IncrementRecord rec = verify(before, solver_->base(), nw.trial, l, P_, L0_, V0_);
+  out_.verify_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - tv).count();
   rec.iterations = nw.iterations;
   solver_->count_increment(rec);
   rec.halvings = halvings_;

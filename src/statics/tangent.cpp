@@ -143,7 +143,10 @@ LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::Vec
   const Eigen::VectorXd inv = scale_.cwiseInverse();
   auto apply_a = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd { return scale_.cwiseProduct(exact * v); };
   auto apply_m = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
-    return llt_->solve(inv.cwiseProduct(v));
+    const auto tp = std::chrono::steady_clock::now();
+    Eigen::VectorXd z = llt_->solve(inv.cwiseProduct(v));
+    precondition_seconds_ += since(tp);
+    return z;
   };
   // apply_m maps scaled residuals to unknowns and apply_a unknowns to scaled residuals.
   LinearSolveInfo info = gmres_solve(apply_a, apply_m, scale_.cwiseProduct(b), x, tolerance,

@@ -78,6 +78,9 @@ struct PathSettings {
   double limit_strain_window = 0.25;
   double limit_q_tolerance = 1e-3;  // q/P: a smaller rise along a plateau is not a new peak
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
+  // GMRES's relative tolerance where the Newton residual is below 1e-3 is 1e-4, loosened where
+  // less is enough to land below a tenth of `tolerance` (incremental.cpp, tangent_step).
+  bool adaptive_forcing = true;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
   const std::atomic<bool>* stop_requested = nullptr;
@@ -152,6 +155,11 @@ struct PathResult {
   double relax_seconds = 0;
   double factor_seconds = 0, gmres_seconds = 0, assembly_seconds = 0;  // wall time of each part
   double setup_seconds = 0;      // pattern, slots and symbolic analysis (once per path)
+  // Finer profile (wall time): the preconditioner's solves inside gmres_seconds, the residual
+  // evaluations (the contact law over the increment: start points, line searches, continuation),
+  // the independent verification of accepted increments; Newton and continuation iterations.
+  double precondition_seconds = 0, evaluate_seconds = 0, verify_seconds = 0;
+  int evaluations = 0, newton_iterations = 0;
   int active_grains = 0, contacts = 0;
   State final_state;
   FailureCertificate capacity;    // filled when the path failed and settings.certify_failure

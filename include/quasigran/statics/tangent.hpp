@@ -79,6 +79,7 @@ class TangentSolver {
   int gmres_iterations() const { return gmres_iterations_; }
   double factor_seconds() const { return factor_seconds_; }
   double gmres_seconds() const { return gmres_seconds_; }
+  double precondition_seconds() const { return precondition_seconds_; }  // CHOLMOD solves inside GMRES
   // CHOLMOD's symbolic analysis of the pattern, for diagnostics.
   struct Analysis {
     long n = 0, nonzeros = 0;      // order and non-zeros of the pattern
@@ -96,7 +97,7 @@ class TangentSolver {
   TangentSolverSettings settings_;
   bool factored_ = false;
   int factorizations_ = 0, gmres_iterations_ = 0;
-  double factor_seconds_ = 0, gmres_seconds_ = 0;
+  double factor_seconds_ = 0, gmres_seconds_ = 0, precondition_seconds_ = 0;
   int fresh_iterations_ = 0;     // GMRES iterations of the first solve with the current factor
   Analysis analysis_;
 };
