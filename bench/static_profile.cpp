@@ -4,7 +4,7 @@
 // residual evaluations, verification, Newton and continuation iterations) and one line per
 // increment (iterations, halvings, GMRES iterations, factorizations, sliding contacts).
 // Usage: static_profile STATE Q_MAX DQ [adaptive=0|1]
-// (adaptive=0: PathSettings::adaptive_forcing off, the forcing before issue 15; OMP_NUM_THREADS=1)
+// (adaptive=1: PathSettings::adaptive_forcing on; run with OMP_NUM_THREADS=1)
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/incremental.hpp"
 

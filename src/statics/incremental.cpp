@@ -275,10 +275,9 @@ bool tangent_step(const Base& b, const Trial& t, const Loading& load, const Path
   ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
   // Forcing term (inexact Newton): loose while the residual is large (the statuses still change,
   // an accurate solve of a tangent about to change is wasted), 1e-4 near the solution.
-  // Near the end no more than the Newton tolerance needs: a tenth of it after the step (looser
-  // than 1e-4 only below 1000 x tolerance, 1e-6, where the statuses have settled and the stall
-  // rule would accept the point anyway; 12% fewer GMRES iterations on A-1-100000 x 8,
-  // docs/log/2026-12-17-static-speed.md).
+  // PathSettings::adaptive_forcing: near the end no more than the Newton tolerance needs, a
+  // tenth of it after the step (looser than 1e-4 only below 1000 x tolerance, 1e-6, where the
+  // statuses have settled; docs/log/2026-12-17-static-speed.md).
   double forcing = t.scaled > 1e-2 ? 1e-1 : (t.scaled > 1e-3 ? 1e-2 : 1e-4);
   if (set.adaptive_forcing && t.scaled <= 1e-3)
     forcing = std::max(forcing, std::min(1e-2, 0.1 * set.tolerance / std::max(t.scaled, 1e-300)));

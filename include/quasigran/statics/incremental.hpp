@@ -78,9 +78,11 @@ struct PathSettings {
   double limit_strain_window = 0.25;
   double limit_q_tolerance = 1e-3;  // q/P: a smaller rise along a plateau is not a new peak
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
-  // GMRES's relative tolerance where the Newton residual is below 1e-3 is 1e-4, loosened where
-  // less is enough to land below a tenth of `tolerance` (incremental.cpp, tangent_step).
-  bool adaptive_forcing = true;
+  // GMRES's relative tolerance where the Newton residual is below 1e-3 is 1e-4; with
+  // adaptive_forcing, loosened where less is enough to land below a tenth of `tolerance`
+  // (incremental.cpp, tangent_step). Off: 5-12% fewer GMRES iterations on A states, but on
+  // C-1-100000 a different snap sequence and a limit load 0.0046 lower (docs/static-solver.md).
+  bool adaptive_forcing = false;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
   const std::atomic<bool>* stop_requested = nullptr;
