@@ -81,6 +81,11 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
   j["gmres_seconds"] = r.gmres_seconds;
   j["assembly_seconds"] = r.assembly_seconds;
   j["setup_seconds"] = r.setup_seconds;
+  j["precondition_seconds"] = r.precondition_seconds;
+  j["evaluate_seconds"] = r.evaluate_seconds;
+  j["verify_seconds"] = r.verify_seconds;
+  j["evaluations"] = r.evaluations;
+  j["newton_iterations"] = r.newton_iterations;
   if (!r.records.empty()) {
     const auto& last = r.records.back();
     j["last"] = {{"eps_a", last.eps_a}, {"eps_v", last.eps_v}, {"q_over_P", last.q_over_P},

@@ -5,7 +5,8 @@ callback, bad options and an interrupt.
 Keys excluded from the comparisons, wall-clock times that differ from run to run:
   moduli:       "seconds" (assembly, factor_and_condense)
   static path:  "seconds", "cpu_seconds", "relax_seconds", "factor_seconds", "gmres_seconds",
-                "assembly_seconds", "setup_seconds"
+                "assembly_seconds", "setup_seconds", "precondition_seconds", "evaluate_seconds",
+                "verify_seconds"
 """
 import json
 import os
@@ -21,7 +22,8 @@ import quasigran as qg
 
 MODULI_CLOCKS = {"seconds"}
 PATH_CLOCKS = {"seconds", "cpu_seconds", "relax_seconds", "factor_seconds", "gmres_seconds",
-               "assembly_seconds", "setup_seconds"}
+               "assembly_seconds", "setup_seconds", "precondition_seconds", "evaluate_seconds",
+               "verify_seconds"}
 
 
 def without(d, keys):
