@@ -2,38 +2,29 @@
 """How far the grains of STATE moved from REFERENCE (same grains, e.g. a static path's
 --state-out against its input), in mean diameters (shortest periodic image, the cell's
 deformation included), and the pairs that overlap in STATE without being contacts of either
-state: contacts the fixed network ignores (docs/static-solver.md). Reads the native text format
-directly, without its input checks (a state whose grains overlap non-network neighbours deeply
-is refused by quasigran itself).
+state: contacts the fixed network ignores (docs/static-solver.md). Reads the states with the
+Python module without their input checks (quasigran.read_state(..., validate=False)): a state
+whose grains overlap non-network neighbours deeply is refused by the checks.
 
-    scripts/state_displacements.py STATE REFERENCE     (numpy)
+    PYTHONPATH=build/python scripts/state_displacements.py STATE REFERENCE
 """
 import sys
 
 import numpy as np
+import quasigran as qg
 
 
 def load(path):
-    L, rows, contacts = None, [], set()
-    with open(path) as f:
-        for line in f:
-            if line.startswith("cell "):
-                L = np.array([float(v) for v in line.split()[1:4]])
-            elif line.startswith("grains"):
-                rows = [[float(v) for v in next(f).split()[:4]] for _ in range(int(line.split()[1]))]
-            elif line.startswith("contacts"):
-                for _ in range(int(line.split()[1])):
-                    t = next(f).split()
-                    contacts.add((int(t[0]), int(t[1])))
-    return L, np.array(rows), contacts
+    s = qg.read_state(path, validate=False)
+    c = s.contacts
+    return np.array(s.cell.L), np.array(s.positions), np.array(s.radii), set(zip(c.i.tolist(), c.j.tolist()))
 
 
 if len(sys.argv) != 3:
     sys.exit(__doc__)
-L, X, C = load(sys.argv[1])
-_, X0, C0 = load(sys.argv[2])
-x, r = X[:, :3], X[:, 3]
-d = x - X0[:, :3]
+L, x, r, C = load(sys.argv[1])
+_, x0, _, C0 = load(sys.argv[2])
+d = x - x0
 d -= L * np.round(d / L)
 moved = np.linalg.norm(d, axis=1) / (2 * r.mean())
 top = np.argsort(-moved)[:5]

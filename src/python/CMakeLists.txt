@@ -65,6 +65,14 @@ if(QG_PYTHON_TEST_EXECUTABLE)
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   set_tests_properties(python.pytest PROPERTIES ENVIRONMENT
       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;OMP_NUM_THREADS=1;QG_CLI=$<TARGET_FILE:quasigran>;QG_DATA_DIR=${PROJECT_SOURCE_DIR}/data")
+  # A Python scene that imports the module, run by `quasigran run` (which starts python3 from
+  # PATH: the test interpreter's directory goes first).
+  get_filename_component(qg_test_python_dir ${QG_PYTHON_TEST_EXECUTABLE} DIRECTORY)
+  add_test(NAME cli.scene_python_module
+           COMMAND ${CMAKE_COMMAND} -E env "PATH=${qg_test_python_dir}:$ENV{PATH}"
+                   $<TARGET_FILE:quasigran> run ${PROJECT_SOURCE_DIR}/tests/scenes/moduli_scene.py)
+  set_tests_properties(cli.scene_python_module PROPERTIES ENVIRONMENT
+      "OMP_NUM_THREADS=1;QG_DATA_DIR=${PROJECT_SOURCE_DIR}/data")
 else()
   message(STATUS "Python tests: not registered (no Python ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR} with "
                  "pytest and numpy: Debian packages python3-pytest python3-numpy)")

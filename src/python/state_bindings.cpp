@@ -10,6 +10,7 @@
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/study/state_jobs.hpp"
 
+#include <fstream>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
@@ -141,8 +142,14 @@ void bind_state(py::module_& m) {
       .def_readwrite("size_distribution", &State::size_distribution,
                      "the size distribution the grains were drawn from (text form; empty when not recorded)");
 
-  m.def("read_state", &read_state, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
-        "native .state or LAMMPS data file, detected by content; validated");
+  m.def("read_state", [](const std::string& path, bool validate) {
+        if (validate) return read_state(path);
+        std::ifstream in(path);
+        if (!in) throw Error(path + ": cannot open for reading");
+        return read_native(in, path);
+      }, py::arg("path"), py::arg("validate") = true, py::call_guard<py::gil_scoped_release>(),
+        "native .state or LAMMPS data file, detected by content; validated (validate=False: a native "
+        "state with only its line checks, e.g. one whose grains overlap deeply)");
   m.def("write_state", [](const State& s, const std::string& path) {
         py::gil_scoped_release nogil;
         write_state(s, path);

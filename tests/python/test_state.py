@@ -91,3 +91,18 @@ def test_bad_path_raises_the_cli_message(cli, tmp_path):
         qg.write_state(qg.State(), tmp_path / "x.unknown")
     with pytest.raises(TypeError):
         qg.info(42)
+
+
+def test_read_without_validation_takes_what_the_checks_refuse(cli, state_a, tmp_path):
+    # Grain 1 moved onto grain 0: "far inside each other", refused by the CLI and read_state.
+    s = qg.read_state(state_a)
+    s.positions[1] = s.positions[0] + 0.1 * s.radii[0]
+    path = tmp_path / "overlap.state"
+    qg.write_state(s, path)
+    cli_run = subprocess.run([cli, "info", str(path)], capture_output=True, text=True)
+    assert cli_run.returncode == 1
+    with pytest.raises(qg.Error) as e:
+        qg.read_state(path)
+    assert str(e.value) in cli_run.stderr
+    raw = qg.read_state(path, validate=False)
+    assert np.array_equal(raw.positions, s.positions) and np.array_equal(raw.contacts.fn, s.contacts.fn)

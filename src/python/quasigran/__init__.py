@@ -54,9 +54,12 @@ def _options(cls, command, kwargs):
     return opts
 
 
-def read_state(path):
-    """Read a native .state or LAMMPS data file (detected by content) and validate it."""
-    return _q.read_state(_path(path))
+def read_state(path, validate=True):
+    """Read a native .state or LAMMPS data file (detected by content) and validate it (the CLI's
+    checks: docs/state-format.md). ``validate=False`` reads a native state with only the checks a
+    single line allows (counts, numbers, radii > 0): for states the CLI refuses, e.g. grains that
+    overlap non-network neighbours deeply after a static path."""
+    return _q.read_state(_path(path), validate)
 
 
 def write_state(state, path):
