@@ -150,6 +150,13 @@ statics::PathProgress path_progress_of(const json& j) {
   return p;
 }
 
+void forward_triaxial(md::TriaxialOptions& test, const Hooks& hooks) {
+  test.stop_requested = hooks.stop;
+  if (!hooks.on_progress) return;
+  test.on_start = [&hooks](const md::TriaxialStart& s) { hooks.on_progress(triaxial_start(s)); };
+  test.on_progress = [&hooks](const md::TriaxialProgress& p) { hooks.on_progress(triaxial_progress(p)); };
+}
+
 void emit(const Hooks& hooks, const json& event) {
   if (hooks.on_progress) hooks.on_progress(event);
 }

@@ -138,11 +138,7 @@ TriaxJobResult run_triax(State state, const std::string& input, const TriaxOptio
   test.max_steps = a.max_steps;
   test.snapshot_every = a.save_states_every;
   test.snapshot_at = a.save_states_at;
-  test.stop_requested = hooks.stop;
-  if (hooks.on_progress) {
-    test.on_start = [&](const md::TriaxialStart& s) { hooks.on_progress(events::triaxial_start(s)); };
-    test.on_progress = [&](const md::TriaxialProgress& p) { hooks.on_progress(events::triaxial_progress(p)); };
-  }
+  events::forward_triaxial(test, hooks);
   const double P_test = P > 0 ? P : 1.0;  // run_triaxial refuses P <= 0 itself
   SnapshotWriter at_reversal(a.state_at_reversal, P_test, a.relax_saved_states, settings, hooks);
   SnapshotWriter along_path(a.save_states_prefix, P_test, a.relax_saved_states, settings, hooks);

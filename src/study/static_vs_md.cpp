@@ -99,11 +99,7 @@ StaticVsMdResult run_static_vs_md(const StaticVsMdSettings& s, const Hooks& hook
   md::TriaxialOptions test;
   test.inertia = s.inertia;
   test.strain_max = 1.05 * r.path.records.back().eps_a;
-  test.stop_requested = hooks.stop;
-  if (hooks.on_progress) {
-    test.on_start = [&](const md::TriaxialStart& st) { hooks.on_progress(events::triaxial_start(st)); };
-    test.on_progress = [&](const md::TriaxialProgress& p) { hooks.on_progress(events::triaxial_progress(p)); };
-  }
+  events::forward_triaxial(test, hooks);
   r.md_inertia = test.inertia;
   r.md_strain_max = test.strain_max;
   events::emit(hooks, {{"stage", "static_vs_md"}, {"kind", "md"}, {"inertia", test.inertia},

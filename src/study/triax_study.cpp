@@ -109,11 +109,7 @@ TriaxStudyResult run_triax_study(const TriaxStudySettings& s, const Hooks& hooks
   test.strain_max = s.strain_max;
   test.reverse_at = s.reverse_at;
   test.control_bandwidth = s.control_bandwidth;
-  test.stop_requested = hooks.stop;
-  if (hooks.on_progress) {
-    test.on_start = [&](const md::TriaxialStart& st) { hooks.on_progress(events::triaxial_start(st)); };
-    test.on_progress = [&](const md::TriaxialProgress& p) { hooks.on_progress(events::triaxial_progress(p)); };
-  }
+  events::forward_triaxial(test, hooks);
   TriaxStudyResult result;
   result.runs = runs.size();
   json index = json::array();

@@ -35,6 +35,9 @@ statics::PathProgress path_progress_of(const nlohmann::json& e);
 
 // Hands `event` to hooks.on_progress when there is one.
 void emit(const Hooks& hooks, const nlohmann::json& event);
+// Sends a triaxial test's start and progress reports to hooks.on_progress as events (and its
+// stop flag to the test), for every job that runs one.
+void forward_triaxial(md::TriaxialOptions& test, const Hooks& hooks);
 // Whether hooks.stop is set and raised.
 bool stop_raised(const Hooks& hooks);
 
