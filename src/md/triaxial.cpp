@@ -3,6 +3,7 @@
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/state_io.hpp"
 
+#include <optional>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -115,7 +116,10 @@ std::string format_triaxial_progress(const TriaxialProgress& p) {
   return line;
 }
 
-TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings settings) {
+namespace {
+
+// Refuses options no test can run with, naming the option.
+void check_triaxial_options(const TriaxialOptions& o) {
   if (!(o.inertia > 0) || !std::isfinite(o.inertia)) throw Error("triax: the inertia number must be positive");
   if (!(o.strain_max > 0) || o.strain_max >= 1) throw Error("triax: the maximum strain must be in (0, 1)");
   for (std::size_t k = 0; k < o.reverse_at.size(); ++k) {
@@ -133,6 +137,53 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
     if (!(e > 0 && e < o.strain_max)) throw Error("triax: snapshot strain out of (0, strain max): " + std::to_string(e));
     if (k > 0 && !(e > o.snapshot_at[k - 1])) throw Error("triax: snapshot strains must increase");
   }
+}
+
+// When the test hands over a path snapshot: every snapshot_every of axial strain travelled (both
+// directions count) and, on the first loading branch, where eps_a first passes each snapshot_at.
+class PathSnapshots {
+ public:
+  explicit PathSnapshots(const TriaxialOptions& o) : o_(o), next_every_(o.snapshot_every) {}
+  // After each step: true when a snapshot is due at axial strain eps on branch `branch`.
+  bool due(double eps, int branch) {
+    travelled_ += std::abs(eps - eps_prev_);
+    eps_prev_ = eps;
+    bool now = false;
+    if (o_.snapshot_every > 0 && travelled_ >= next_every_) {
+      now = true;
+      while (next_every_ <= travelled_) next_every_ += o_.snapshot_every;
+    }
+    if (branch == 0 && next_at_ < o_.snapshot_at.size() && eps >= o_.snapshot_at[next_at_]) {
+      now = true;
+      while (next_at_ < o_.snapshot_at.size() && eps >= o_.snapshot_at[next_at_]) ++next_at_;
+    }
+    return now;
+  }
+  int next_index() { return ++taken_; }
+
+ private:
+  const TriaxialOptions& o_;
+  double travelled_ = 0, eps_prev_ = 0, next_every_;
+  std::size_t next_at_ = 0;
+  int taken_ = 0;
+};
+
+// Why the test ends after this step, if it does: the sample lost, the strain reached, the
+// deviator back to zero on an unloading branch, the step budget, the stop flag.
+std::optional<TriaxialEnd> test_end(const TriaxialResult& out, const TriaxialOptions& o, int direction, double eps,
+                                    double q, long steps) {
+  if (!out.lost_reason.empty()) return TriaxialEnd::SampleLost;
+  if (direction > 0 && eps >= o.strain_max) return TriaxialEnd::StrainMax;
+  if (direction < 0 && q <= 0) return TriaxialEnd::QBackToZero;
+  if (steps >= o.max_steps) return TriaxialEnd::MaxSteps;
+  if (o.stop_requested && *o.stop_requested) return TriaxialEnd::Stopped;
+  return std::nullopt;
+}
+
+}  // namespace
+
+TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings settings) {
+  check_triaxial_options(o);
   const double P = o.pressure > 0 ? o.pressure : contact_stress(state).trace() / 3;
   if (!(P > 0)) throw Error("triax: the state carries no pressure (give --pressure)");
 
@@ -159,11 +210,7 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
   double eps_branch_start = 0, eps_last = 0, t_last = state.time;
   double u[3] = {0, 0, 0};
   const long first_step = engine.steps();
-  // Snapshots along the path: strain travelled, next multiple of snapshot_every, next snapshot_at.
-  double travelled = 0, eps_prev = 0;
-  double next_every = o.snapshot_every;
-  std::size_t next_at = 0;
-  int path_snapshots = 0;
+  PathSnapshots snapshots(o);
 
   const auto strain_a = [&] { return (L_start[0] - state.cell.L[0]) / L_start[0]; };
   const auto add_row = [&] {
@@ -223,31 +270,17 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
                       out.rows.back());
       engine.set_axis(0, {AxisMode::StrainRate, br.direction * rate});
     }
-    travelled += std::abs(eps - eps_prev);
-    eps_prev = eps;
-    bool due = false;
-    if (o.snapshot_every > 0 && travelled >= next_every) {
-      due = true;
-      while (next_every <= travelled) next_every += o.snapshot_every;
-    }
-    if (br.index == 0 && next_at < o.snapshot_at.size() && eps >= o.snapshot_at[next_at]) {
-      due = true;
-      while (next_at < o.snapshot_at.size() && eps >= o.snapshot_at[next_at]) ++next_at;
-    }
-    if (due && o.on_snapshot) {
+    if (snapshots.due(eps, br.index) && o.on_snapshot) {
       if (out.rows.back().time != state.time) add_row();
-      o.on_snapshot(state, {false, ++path_snapshots, engine.steps() - first_step, out.rows.size() - 1, viscous_stress(engine, state)},
+      o.on_snapshot(state, {false, snapshots.next_index(), engine.steps() - first_step, out.rows.size() - 1,
+                            viscous_stress(engine, state)},
                     out.rows.back());
     }
     const double q = s(0, 0) - 0.5 * (s(1, 1) + s(2, 2));
-    bool ended = true;
-    if (!out.lost_reason.empty()) out.end = TriaxialEnd::SampleLost;
-    else if (br.direction > 0 && eps >= o.strain_max) out.end = TriaxialEnd::StrainMax;
-    else if (br.direction < 0 && q <= 0) out.end = TriaxialEnd::QBackToZero;
-    else if (engine.steps() - first_step >= o.max_steps) out.end = TriaxialEnd::MaxSteps;
-    else if (o.stop_requested && *o.stop_requested) out.end = TriaxialEnd::Stopped;
-    else ended = false;
-    if (ended) break;
+    if (const auto end = test_end(out, o, br.direction, eps, q, engine.steps() - first_step)) {
+      out.end = *end;
+      break;
+    }
     if (o.progress_seconds > 0 && (engine.steps() & 255) == 0) {
       const auto now = clock::now();
       if (std::chrono::duration<double>(now - last_report).count() >= o.progress_seconds) {
