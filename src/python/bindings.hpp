@@ -7,6 +7,7 @@
 // released, Ctrl-C turned into the job's stop flag, and progress reports forwarded to a Python
 // callable.
 #include "quasigran/study/hooks.hpp"
+#include "quasigran/study/table.hpp"
 
 #include <pybind11/pybind11.h>
 
@@ -33,6 +34,9 @@ void bind_md(py::module_& m);
 // Exact conversion: integers stay int, doubles stay float, objects become dicts (keys in the JSON's order),
 // null becomes None.
 py::object to_python(const nlohmann::json& j);
+
+// A job's CSV table as Python's `records`: column name -> numpy array (a copy).
+py::dict records_dict(const study::Table& t);
 
 // The stop flag of the job that runs now (one job at a time). Raised by the SIGINT handler
 // run_job installs, or when the progress callback raised. Lock-free, so a signal handler may

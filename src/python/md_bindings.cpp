@@ -73,12 +73,6 @@ py::dict keywords(const char* command) {
   return d;
 }
 
-py::dict records_dict(const study::Table& t) {
-  py::dict d;
-  for (const study::Column& c : t.columns) d[py::str(c.name)] = py::array_t<double>(c.values.size(), c.values.data());
-  return d;
-}
-
 // What every MD result carries to the Python layer.
 py::dict result_dict(study::JobResult& r) {
   py::dict d;

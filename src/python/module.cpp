@@ -4,7 +4,15 @@
 
 #include "quasigran/core/types.hpp"
 
+#include <pybind11/numpy.h>
+
 namespace qg::python {
+
+py::dict records_dict(const study::Table& t) {
+  py::dict d;
+  for (const study::Column& c : t.columns) d[py::str(c.name)] = py::array_t<double>(c.values.size(), c.values.data());
+  return d;
+}
 
 py::object to_python(const nlohmann::json& j) {
   using T = nlohmann::json::value_t;

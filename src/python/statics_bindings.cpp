@@ -16,12 +16,6 @@ namespace qg::python {
 namespace {
 
 // A table's columns as a dict of numpy arrays (copies), in CSV order.
-py::dict records_dict(const study::Table& t) {
-  py::dict d;
-  for (const study::Column& c : t.columns) d[py::str(c.name)] = py::array_t<double>(c.values.size(), c.values.data());
-  return d;
-}
-
 py::dict engineering(const statics::EngineeringModuli& e) {
   py::dict d;
   d["defined"] = e.defined;
