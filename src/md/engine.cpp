@@ -51,13 +51,7 @@ Engine::Engine(State& state, Settings settings) : state_(state), settings_(setti
     given.i[c] = k.i;
     given.j[c] = k.j;
     const PairGeometry geo = pair_geometry(state_.cell.min_image(g.x[k.j] - g.x[k.i]), g.r[k.i], g.r[k.j]);
-    ContactHistory h;
-    h.n = geo.n;
-    h.ft = k.ft;
-    h.kt = law_.tangential.stiffness(law_.normal.stiffness(geo.h, geo.r_eff));
-    h.touching = geo.h > 0;
-    h.sliding = k.sliding;
-    given.set_history(c, h);
+    given.set_history(c, seeded_history(geo, k.ft, k.sliding, law_));
   }
   if (settings_.ncc) {
     pairs_ = std::move(given);

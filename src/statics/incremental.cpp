@@ -512,7 +512,7 @@ Relaxation relax_across(Base& b, double e1, double P, const PathSettings& set, d
 }
 
 // The network of a state and its contact histories, seeded as the MD engine seeds them from a
-// state (md::Engine): the path's start, and its restart on a smaller network (below).
+// state (qg::seeded_history): the path's start, and its restart on a smaller network (below).
 Base make_base(const State& s) {
   Base b;
   b.state = s;
@@ -523,12 +523,8 @@ Base make_base(const State& s) {
   b.hist.resize(b.net.contacts.size());
   for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
     const NetworkContact& c = b.net.contacts[k];
-    ContactHistory& h = b.hist[k];
-    h.n = c.n;
-    h.ft = c.ft;
-    h.kt = c.kt;
-    h.touching = c.h > 0;
-    h.sliding = s.contacts[c.state_index].sliding;
+    const PairGeometry geo{c.n, c.dist, c.h, c.r_eff, c.lever_i, c.lever_j};
+    b.hist[k] = seeded_history(geo, c.ft, s.contacts[c.state_index].sliding, b.net.law);
   }
   return b;
 }

@@ -195,6 +195,19 @@ struct ContactHistory {
   bool touching = false, sliding = false;
 };
 
+// The history a saved contact starts from, in the MD engine and in the static path alike: its
+// tangential force and sliding flag as saved, the normal and tangential stiffness of the pair's
+// current geometry, touching where it overlaps.
+inline ContactHistory seeded_history(const PairGeometry& geo, const Vec3& ft, bool sliding, const HertzMindlin& law) {
+  ContactHistory h;
+  h.n = geo.n;
+  h.ft = ft;
+  h.kt = law.tangential.stiffness(law.normal.stiffness(geo.h, geo.r_eff));
+  h.touching = geo.h > 0;
+  h.sliding = sliding;
+  return h;
+}
+
 // What one update of a pair produces.
 struct ContactResponse {
   Vec3 f = Vec3::Zero();         // force on j (minus that on i)
