@@ -13,7 +13,7 @@ REF=${REF:-results/speed/A-4000-100000/runs/static-dq0.05.csv}
 mkdir -p "$OUT"
 export OMP_NUM_THREADS=1
 S=$OUT/A-1-100000-x8.state
-[ -f "$S" ] || /usr/bin/python3 scripts/replicate_state.py results/states-4000/A-1-100000.state "$S" --times 2,2,2
+[ -f "$S" ] || PYTHONPATH=build/python /usr/bin/python3 scripts/replicate_state.py results/states-4000/A-1-100000.state "$S" --times 2,2,2
 if [ ! -f "$OUT/static-dq0.2.json" ]; then
   /usr/bin/time -f "%U %S %e" -o "$OUT/static-dq0.2.time" "$QG" static "$S" --q-max 0.8 --dq 0.2 \
     --out "$OUT/static-dq0.2.csv" > "$OUT/static-dq0.2.log" 2>&1 || true

@@ -1,17 +1,48 @@
 #!/usr/bin/python3
-"""Replicates a native state (docs/state-format.md) n1 x n2 x n3 times in its periodic cell.
+"""Replicates a state n1 x n2 x n3 times in its periodic cell (through the Python module).
 
-    scripts/replicate_state.py IN.state OUT.state [--times 2,2,2]
+    PYTHONPATH=build/python scripts/replicate_state.py IN.state OUT.state [--times 2,2,2]
 
 Every grain is copied into each image cell, and so is every contact with its history
 (deflection, normal force, tangential force, sliding flag): a contact i-j whose shortest image
 crosses the cell face joins copy a of i to the copy of j in the neighbouring image. The copy is
 the same packing in a cell n times larger (exactly periodic), so it is in equilibrium with the
-same stresses: it tests how costs scale with N at a fixed network. Velocities are copied as they
-are (an equilibrium state's are ~0). Written atomically with %.17g.
+same stresses: it tests how costs scale with N at a fixed network. Velocities and spins are copied
+as they are (an equilibrium state's are ~0). Written atomically (quasigran.write_state).
 """
 import argparse
-import os
+
+import numpy as np
+import quasigran as qg
+
+
+def replicate(s, reps):
+    n, m = len(s), len(s.contacts.i)
+    L = np.array(s.cell.L)
+    images = np.array([(a, b, c) for a in range(reps[0]) for b in range(reps[1]) for c in range(reps[2])])
+    index = {tuple(im): k for k, im in enumerate(images)}
+    out = s.resized_copy(len(images) * n, len(images) * m)
+    out.cell.L[:] = L * reps
+    out.cell.L0[:] = np.array(s.cell.L0) * reps
+    for k, im in enumerate(images):
+        g = slice(k * n, (k + 1) * n)
+        out.positions[g] = s.positions + im * L
+        out.radii[g], out.velocities[g], out.spins[g] = s.radii, s.velocities, s.spins
+    c = s.contacts
+    ci, cj = c.i.astype(np.int64), c.j.astype(np.int64)
+    d = s.positions[cj] - s.positions[ci]
+    shift = np.where(d > 0.5 * L, -1, np.where(d < -0.5 * L, 1, 0))  # the image of j the branch points to
+    oc = out.contacts
+    for k, im in enumerate(images):
+        jm = (im + shift) % reps
+        a = k * n + ci
+        b = np.array([index[tuple(x)] for x in jm]) * n + cj
+        swap = a > b  # keep i < j; the force is on j, so its tangential part changes sign
+        rows = slice(k * m, (k + 1) * m)
+        oc.i[rows], oc.j[rows] = np.where(swap, b, a), np.where(swap, a, b)
+        oc.deflection[rows], oc.fn[rows], oc.sliding[rows] = c.deflection, c.fn, c.sliding
+        oc.ft[rows] = np.where(swap[:, None], -c.ft, c.ft)
+    return out
 
 
 def main():
@@ -20,81 +51,12 @@ def main():
     ap.add_argument("output")
     ap.add_argument("--times", default="2,2,2")
     args = ap.parse_args()
-    reps = [int(x) for x in args.times.split(",")]
-    if len(reps) != 3 or min(reps) < 1:
+    reps = np.array([int(x) for x in args.times.split(",")])
+    if len(reps) != 3 or reps.min() < 1:
         raise SystemExit("--times needs three positive integers")
-    lines = open(args.input).read().splitlines()
-    if not lines or lines[0].split()[:2] != ["quasigran-state", "1"]:
-        raise SystemExit(f"{args.input}: not a version-1 native state")
-    out, i = [], 0
-    L = ref = None
-    grains, contacts = [], []
-    while i < len(lines):
-        ln = lines[i]
-        w = ln.split()
-        if w and w[0] == "cell":
-            L = [float(x) for x in w[1:4]]
-            out.append("cell " + " ".join("%.17g" % (L[k] * reps[k]) for k in range(3)))
-        elif w and w[0] == "reference_cell":
-            ref = [float(x) for x in w[1:4]]
-            out.append("reference_cell " + " ".join("%.17g" % (ref[k] * reps[k]) for k in range(3)))
-        elif w and w[0] == "grains":
-            n = int(w[1])
-            grains = [[float(x) for x in lines[i + 1 + k].split()] for k in range(n)]
-            i += n
-            out.append(None)  # grains placeholder
-        elif w and w[0] == "contacts":
-            n = int(w[1])
-            contacts = [lines[i + 1 + k].split() for k in range(n)]
-            i += n
-            out.append(None)  # contacts placeholder
-        else:
-            out.append(ln)
-        i += 1
-    if L is None:
-        raise SystemExit(f"{args.input}: no cell line")
-    n = len(grains)
-    images = [(a, b, c) for a in range(reps[0]) for b in range(reps[1]) for c in range(reps[2])]
-    index = {im: k for k, im in enumerate(images)}
-    gl = []
-    for im in images:
-        for g in grains:
-            x = [g[k] + im[k] * L[k] for k in range(3)]
-            gl.append(" ".join("%.17g" % v for v in x + g[3:]))
-    cl = []
-    for im in images:
-        for c in contacts:
-            ci, cj = int(c[0]), int(c[1])
-            xi, xj = grains[ci], grains[cj]
-            shift = []
-            for k in range(3):  # which image of j the shortest branch vector points to
-                d = xj[k] - xi[k]
-                s = -1 if d > 0.5 * L[k] else (1 if d < -0.5 * L[k] else 0)
-                shift.append(s)
-            jm = tuple((im[k] + shift[k]) % reps[k] for k in range(3))
-            a, b = index[im] * n + ci, index[jm] * n + cj
-            if a > b:  # keep i < j; the force is on j, so swap its sign
-                a, b = b, a
-                ft = ["%.17g" % -float(v) for v in c[4:7]]
-                cl.append(" ".join([str(a), str(b), c[2], c[3]] + ft + c[7:]))
-            else:
-                cl.append(" ".join([str(a), str(b)] + c[2:]))
-    text = []
-    for ln in out:
-        if ln is None and gl is not None:
-            text.append(f"grains {len(gl)}")
-            text.extend(gl)
-            gl = None
-        elif ln is None:
-            text.append(f"contacts {len(cl)}")
-            text.extend(cl)
-        else:
-            text.append(ln)
-    tmp = args.output + ".tmp"
-    with open(tmp, "w") as f:
-        f.write("\n".join(text) + "\n")
-    os.replace(tmp, args.output)
-    print(f"{args.output}: {len(images) * n} grains, {len(images) * len(contacts)} contacts")
+    out = replicate(qg.read_state(args.input), reps)
+    qg.write_state(out, args.output)
+    print(f"{args.output}: {len(out)} grains, {len(out.contacts.i)} contacts")
 
 
 if __name__ == "__main__":

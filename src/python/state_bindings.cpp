@@ -118,6 +118,14 @@ void bind_state(py::module_& m) {
       .def(py::init<>())
       .def("__len__", [](const State& s) { return s.grains.size(); })
       .def("copy", [](const State& s) { return State(s); }, "an independent copy")
+      .def("resized_copy", [](const State& s, std::size_t grains, std::size_t contacts) {
+            State out = s;
+            out.grains.resize(grains);
+            out.contacts.resize(contacts);
+            return out;
+          }, py::arg("grains"), py::arg("contacts"),
+          "a copy with `grains` grains and `contacts` contacts (kept where they exist, zero after): "
+          "to build a state through the views (a new State, so no view of this one is invalidated)")
       .def("__repr__", [](const State& s) {
         char buf[160];
         std::snprintf(buf, sizeof buf, "<quasigran.State: %zu grains, %zu contacts, cell %.6g x %.6g x %.6g m>",

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import quasigran as qg
+from conftest import ROOT
 
 
 def test_read_and_views_match_the_file(state_a):
@@ -106,3 +107,20 @@ def test_read_without_validation_takes_what_the_checks_refuse(cli, state_a, tmp_
     assert str(e.value) in cli_run.stderr
     raw = qg.read_state(path, validate=False)
     assert np.array_equal(raw.positions, s.positions) and np.array_equal(raw.contacts.fn, s.contacts.fn)
+
+
+def test_resized_copy_builds_a_replicated_state_with_the_same_moduli(state_a, tmp_path):
+    # scripts/replicate_state.py through the module: a 2x1x1 copy of the packing in a cell twice
+    # as long is the same periodic packing, so its moduli equal the original's.
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("replicate_state", ROOT / "scripts" / "replicate_state.py")
+    rep = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rep)
+    s = qg.read_state(state_a)
+    big = rep.replicate(s, np.array([2, 1, 1]))
+    assert len(big) == 2 * len(s) and len(big.contacts.i) == 2 * len(s.contacts.i)
+    assert len(s) == 500  # the original is untouched
+    path = tmp_path / "big.state"
+    qg.write_state(big, path)
+    big = qg.read_state(path)  # validated
+    assert qg.moduli(big).E_m == pytest.approx(qg.moduli(s).E_m, rel=1e-9)
