@@ -7,6 +7,7 @@
 
 #include "commands/md_options.hpp"
 #include "quasigran/io/state_io.hpp"
+#include "quasigran/study/scene.hpp"
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -86,6 +87,14 @@ py::dict result_dict(study::JobResult& r) {
 }  // namespace
 
 void bind_md(py::module_& m) {
+  m.def("run_scene", [](const std::string& path, const py::object& progress) {
+    const study::SceneOutcome o = run_job(progress, [&](const study::Hooks& h) { return study::run_scene(path, h); });
+    py::dict d;
+    d["job"] = o.job;
+    d["exit_status"] = o.status;
+    d["summary"] = to_python(o.summary);
+    return d;
+  }, py::arg("path"), py::arg("progress") = py::none());
   m.def("md_keywords", [](const std::string& command) {
     if (command == "gas") return keywords<study::GasOptions>("gas");
     if (command == "compress") return keywords<study::CompressOptions>("compress");

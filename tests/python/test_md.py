@@ -10,6 +10,7 @@ times that differ from run to run:
 """
 import json
 import os
+import pathlib
 import signal
 import subprocess
 import threading
@@ -184,3 +185,27 @@ def test_interrupted_compress_leaves_the_cli_files(cli, tmp_path):
     assert summary["stopped_by_signal"] is True and summary["equilibrium"] is False
     assert summary["state_file"] == str(py_dir / "c.unfinished.state")
     assert len(qg.read_state(py_dir / "c.unfinished.state")) == 1500
+
+
+def test_run_scene_writes_what_the_cli_writes(cli, tmp_path):
+    # The CI's static_vs_md scene (q/P to 0.3), from Python and from `quasigran run`, each into its
+    # own directory: the same files, and to_dict() is the JSON the job wrote.
+    data = pathlib.Path(os.environ.get("QG_DATA_DIR", pathlib.Path(__file__).resolve().parents[2] / "data"))
+    text = (f'job = "static_vs_md"\nstate = "{data / "states" / "A-1-100000.state"}"\nout = "{{out}}"\n'
+            '[static]\nq_max = 0.3\ndq = 0.1\n[md]\ninertia = 1e-5\n')
+    for who in ("py", "cli"):
+        (tmp_path / f"{who}.toml").write_text(text.replace("{out}", str(tmp_path / who)))
+    events = []
+    r = qg.run_scene(tmp_path / "py.toml", progress=events.append)
+    subprocess.run([cli, "run", str(tmp_path / "cli.toml")], check=True, capture_output=True,
+                   env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert r.job == "static_vs_md" and r.exit_status == 0
+    written = json.loads((tmp_path / "py" / "static_vs_md.json").read_text())
+    assert r.to_dict() == written
+    cli_json = json.loads((tmp_path / "cli" / "static_vs_md.json").read_text())
+    strip = lambda d: {k: (strip(v) if isinstance(v, dict) else v) for k, v in d.items()
+                       if k not in ("seconds", "wall_seconds", "cpu_seconds")}
+    assert strip(written) == strip(cli_json)
+    for f in ("static.csv", "md_ncc.csv"):
+        assert (tmp_path / "py" / f).read_bytes() == (tmp_path / "cli" / f).read_bytes()
+    assert any(e["stage"] == "static_vs_md" for e in events)

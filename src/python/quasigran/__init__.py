@@ -354,3 +354,24 @@ def triax(state, *, progress=None, **options):
 
 
 __all__ += ["gas", "compress", "prepare", "triax", "MDResult", "Gas", "Compress", "Prepare", "Triax"]
+
+
+class Scene(Result):
+    """``quasigran run SCENE.toml``: a scene's job (compress, triax study, static_vs_md).
+    ``to_dict()`` is the JSON the job wrote (state.summary.json, index.json, static_vs_md.json);
+    ``job`` its name; ``exit_status`` the CLI's (0 goal reached, 2 not). No figures: the CLI
+    draws them with scripts/plot_study.py and scripts/plot_static_vs_md.py, which take its files."""
+
+    def __init__(self, raw):
+        super().__init__(raw["summary"])
+        self.job = raw["job"]
+        self.exit_status = raw["exit_status"]
+
+
+def run_scene(path, *, progress=None):
+    """Runs a TOML scene end to end (``quasigran run SCENE.toml``), writing the files the CLI
+    writes (docs/reference/scenes.md). Relative paths in the scene are taken from the current
+    directory, as by the CLI."""
+    return Scene(_q.run_scene(_path(path), progress))
+
+__all__ += ["run_scene", "Scene"]
