@@ -99,7 +99,7 @@ TEST(TriaxSnapshots, ReversalAndPathSnapshotsMatchTheirRows) {
 
   // The same test without snapshots: same steps, same end state, bit for bit.
   const auto r0 = md::run_triaxial(plain, reversal_test());
-  EXPECT_EQ(r0.steps, r.steps);
+  EXPECT_EQ(r0.info.iterations, r.info.iterations);
   EXPECT_EQ(r0.rows.back().eps_a, r.rows.back().eps_a);
   EXPECT_EQ(r0.rows.back().sigma1, r.rows.back().sigma1);
   expect_same_state(plain, s);

@@ -33,7 +33,6 @@ TEST(Triaxial, LateralStressesHeldAtP) {
   const auto r = md::run_triaxial(s, short_test(5e-4));
   ASSERT_EQ(r.end, md::TriaxialEnd::StrainMax);
   EXPECT_TRUE(r.info.ok()) << r.info.message;
-  EXPECT_EQ(r.info.iterations, r.steps);
   EXPECT_GT(r.info.iterations, 0);
   double max_err = 0, max_q = 0;
   for (const auto& row : r.rows) {

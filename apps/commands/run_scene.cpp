@@ -94,7 +94,7 @@ int finish_static_vs_md(const study::StaticVsMdResult& r) {
   std::printf("static solver    %s at q/P = %.4f: eps_a %.5g, eps_v %.5g, %zu increments, %.1f s\n",
               statics::to_string(r.path.end), r.path.q_end, last.eps_a, last.eps_v, r.path.records.size() - 1,
               r.path.seconds);
-  std::printf("MD NCC           I = %g, %ld steps, %.1f s\n", r.md_inertia, r.md.steps, r.md.wall_seconds);
+  std::printf("MD NCC           I = %g, %ld steps, %.1f s\n", r.md_inertia, r.md.info.iterations, r.md.info.seconds);
   std::printf("E_m              %.5g MPa (moduli) vs %.5g MPa (MD initial slope): ratio %.4f\n", a.E_m / 1e6,
               a.md_slope / 1e6, a.ratio);
   std::printf("agreement        max |q/P static - q/P MD| = %.4f (at q/P = %.3f) over the static path\n",

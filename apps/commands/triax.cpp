@@ -45,7 +45,7 @@ void print_triax_event(const json& e) {
 int run_triax(const std::string& input, const study::TriaxOptions& o) {
   const auto r = study::run_triax(read_state(input), input, o, {print_triax_event, &g_stop});
   std::fprintf(stderr, "triax: %s after %ld steps (%.1f s); peak q/P %.4f at eps_a %.4g; wrote %s\n",
-               md::to_string(r.md.end), r.md.steps, r.md.wall_seconds, r.summary["peak_q_over_P"].get<double>(),
+               md::to_string(r.md.end), r.md.info.iterations, r.md.info.seconds, r.summary["peak_q_over_P"].get<double>(),
                r.summary["eps_a_at_peak"].get<double>(), o.out.c_str());
   if (!r.md.lost_reason.empty())
     std::fprintf(stderr, "triax: stopped: %s; the peak is the one reached while the sample was held\n",

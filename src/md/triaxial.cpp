@@ -294,12 +294,10 @@ TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings set
     }
   }
   if (out.rows.back().time != state.time) add_row();
-  out.steps = engine.steps() - first_step;
   out.dt = engine.dt();
   out.contacts_created = static_cast<std::size_t>(engine.contacts_created());
-  out.wall_seconds = std::chrono::duration<double>(clock::now() - start).count();
-  out.info = {to_status(out.end), out.lost_reason.empty() ? to_string(out.end) : out.lost_reason, out.steps,
-              out.wall_seconds};
+  out.info = {to_status(out.end), out.lost_reason.empty() ? to_string(out.end) : out.lost_reason,
+              engine.steps() - first_step, std::chrono::duration<double>(clock::now() - start).count()};
   return out;
 }
 
@@ -358,8 +356,8 @@ nlohmann::json TriaxialResult::summary() const {
   j["end_reason"] = to_string(end);
   j["status"] = to_string(info.status);
   j["lost_reason"] = lost_reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(lost_reason);
-  j["steps"] = steps;
-  j["wall_seconds"] = wall_seconds;
+  j["steps"] = info.iterations;
+  j["wall_seconds"] = info.seconds;
   j["time_step"] = dt;
   j["contacts_created"] = contacts_created;
   // Peak and dilatancy onset on the first loading branch.

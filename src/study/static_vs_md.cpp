@@ -63,7 +63,7 @@ json report_of(const StaticVsMdSettings& s, const StaticVsMdResult& r) {
           {"static", {{"end", statics::to_string(r.path.end)}, {"reason", r.path.reason}, {"q_over_P_end", r.path.q_end},
                       {"eps_a_end", last.eps_a}, {"eps_v_end", last.eps_v},
                       {"increments", r.path.records.size() - 1}, {"seconds", r.path.seconds}}},
-          {"md_ncc", {{"inertia", r.md_inertia}, {"steps", r.md.steps}, {"seconds", r.md.wall_seconds},
+          {"md_ncc", {{"inertia", r.md_inertia}, {"steps", r.md.info.iterations}, {"seconds", r.md.info.seconds},
                       {"initial_tangent_modulus", md_summary["initial_tangent_modulus"]}}},
           {"E_m_static", a.E_m},
           {"E_m_over_md_initial_slope", a.ratio},

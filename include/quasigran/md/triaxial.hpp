@@ -107,12 +107,11 @@ struct TriaxialResult {
   std::vector<TriaxialRow> rows;
   TriaxialEnd end = TriaxialEnd::MaxSteps;
   // status = to_status(end); message: to_string(end), or lost_reason when the sample was lost;
-  // iterations = steps, seconds = wall_seconds.
+  // iterations: the MD steps of the test; seconds: its wall time.
   SolverInfo info;
   std::string lost_reason;          // why the sample was lost (end SampleLost)
   std::size_t held_rows = 0;        // rows before the sample was lost (all of them otherwise)
-  long steps = 0;
-  double wall_seconds = 0, pressure = 0, dt = 0;
+  double pressure = 0, dt = 0;
   // Pairs going from apart to touching since the start. In NCC these are initial contacts that
   // opened and closed again: the list itself never grows.
   std::size_t contacts_created = 0;
