@@ -48,6 +48,7 @@ file(GLOB QG_STATICS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/statics
 set(QG_EIGEN_HEAVY_SOURCES ${QG_STATICS_SOURCES}
     ${PROJECT_SOURCE_DIR}/apps/commands/statics_commands.cpp
     ${PROJECT_SOURCE_DIR}/tests/test_boundary_distance.cpp
+    ${PROJECT_SOURCE_DIR}/tests/test_energy_step.cpp
     ${PROJECT_SOURCE_DIR}/tests/test_indeterminacy.cpp
     ${PROJECT_SOURCE_DIR}/tests/test_statics_moduli.cpp
     ${PROJECT_SOURCE_DIR}/tests/test_statics_network.cpp

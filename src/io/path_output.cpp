@@ -77,6 +77,10 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
   j["relaxations"] = r.relaxations;
   j["relax_md_steps"] = r.relax_md_steps;
   j["relax_seconds"] = r.relax_seconds;
+  j["energy_crossings"] = r.energy_crossings;
+  j["energy_failures"] = r.energy_failures;
+  j["energy_iterations"] = r.energy_iterations;
+  j["energy_seconds"] = r.energy_seconds;
   j["factor_seconds"] = r.factor_seconds;
   j["gmres_seconds"] = r.gmres_seconds;
   j["assembly_seconds"] = r.assembly_seconds;
@@ -99,7 +103,8 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
                    {"q_max", s.q_max}, {"dq", s.dq}, {"deps", s.deps}, {"unload_at", s.unload_at},
                    {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings},
                    {"strain_takeover", s.strain_takeover}, {"continuation_budget", s.continuation_iterations},
-                   {"relax_steps", s.relax_steps}, {"relax_after_halvings", s.relax_after_halvings},
+                   {"relax_steps", s.relax_steps},
+                   {"crossing", s.crossing == statics::SnapCrossing::EnergyMinimization ? "energy" : "md"}, {"relax_after_halvings", s.relax_after_halvings},
                    {"relax_zeta", s.relax_zeta}, {"limit_strain_window", s.limit_strain_window},
                    {"limit_q_tolerance", s.limit_q_tolerance}};
   return j;

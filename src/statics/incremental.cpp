@@ -9,6 +9,7 @@
 #include "quasigran/md/triaxial.hpp"
 #include "quasigran/statics/capacity.hpp"
 #include "quasigran/statics/condensation.hpp"
+#include "quasigran/statics/energy_step.hpp"
 #include "quasigran/statics/moduli.hpp"
 #include "quasigran/statics/stiffness.hpp"
 #include "quasigran/statics/tangent.hpp"
@@ -478,9 +479,10 @@ void rebase(Base& b, const State& relaxed) {
 
 struct Relaxation {
   bool converged = false;
-  long steps = 0;
+  long steps = 0;             // MD steps, or Ipopt iterations (SnapCrossing::EnergyMinimization)
   double seconds = 0;
   md::EquilibriumReport report;
+  std::string failure;        // why the crossing failed (energy minimization)
 };
 
 // Crosses a local instability as MD NCC does (PathSettings::relax_steps): the axial strain
@@ -509,6 +511,44 @@ Relaxation relax_across(Base& b, double e1, double P, const PathSettings& set, d
 
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+// Crosses a local instability by minimizing the network's incremental energy with Ipopt
+// (energy_step.hpp): the axial strain increment e1 applied affinely, the grains, their rotations
+// and the lateral strains at the minimizer, the tangential forces carried from the base's
+// histories. The base follows on success.
+Relaxation minimize_across(Base& b, double e1, double P, double a) {
+  std::vector<Vec3> ft, n;
+  std::vector<double> kt;
+  for (const ContactHistory& h : b.hist) {
+    ft.push_back(h.touching ? h.ft : Vec3::Zero());
+    n.push_back(h.n);
+    kt.push_back(h.kt);
+  }
+  const EnergyStepResult r = minimize_increment(b.state, b.net, ft, n, kt, e1, P, a);
+  Relaxation out;
+  out.converged = r.info.ok();
+  out.steps = std::max(1L, static_cast<long>(r.info.iterations));
+  out.seconds = r.info.seconds;
+  if (out.converged) rebase(b, r.state);
+  else out.failure = "Ipopt's energy minimization of the increment failed (" + r.info.message + ")";
+  return out;
+}
+
+// One crossing: by the energy minimizer where asked, MD relaxation where it fails or otherwise.
+Relaxation cross_once(Base& b, double e1, double P, double a, const PathSettings& set, double force_tol,
+                      PathResult& out) {
+  if (set.crossing == SnapCrossing::EnergyMinimization) {
+    const Relaxation r = minimize_across(b, e1, P, a);
+    out.energy_seconds += r.seconds;
+    if (r.converged) {
+      ++out.energy_crossings;
+      out.energy_iterations += r.steps;
+      return r;
+    }
+    ++out.energy_failures;
+  }
+  return relax_across(b, e1, P, set, force_tol);
 }
 
 // The network of a state and its contact histories, seeded as the MD engine seeds them from a
@@ -543,6 +583,7 @@ struct Crossing {
   bool md_failed = false;
   long steps = 0;
   md::EquilibriumReport report;  // where MD stopped, when it failed
+  std::string failure;           // why an energy minimization failed
   NewtonOutcome nw;
 };
 
@@ -559,13 +600,14 @@ Crossing cross_by_relaxation(Base& b, double e1, Loading l, const PathSettings& 
   const double strains[4] = {e1, 0, e1, 0};
   const double tolerances[4] = {0.5e-4, 0.5e-5, 0.5e-5, 0.5e-6};  // from half the SPEC tolerance
   for (int attempt = 0; attempt < 4; ++attempt) {
-    const Relaxation rx = relax_across(b, strains[attempt], P, set, tolerances[attempt]);
+    const Relaxation rx = cross_once(b, strains[attempt], P, a, set, tolerances[attempt], out);
     out.relax_md_steps += rx.steps;
     out.relax_seconds += rx.seconds;
     c.steps += rx.steps;
     if (!rx.converged) {
       c.md_failed = true;
       c.report = rx.report;
+      c.failure = rx.failure;
       return c;
     }
     c.nw = newton(b, l, set, a, P, Eigen::VectorXd(), ws);
@@ -991,6 +1033,11 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
   const double e_cap = last_smooth_e1_ > 0 ? std::min(last_smooth_e1_, e_first) : e_first;
   const double e_relax = std::copysign(std::min(std::abs(l.e1), e_cap), l.e1);
   const Crossing cr = solver_->cross(e_relax, l, out_);
+  if (cr.md_failed && !cr.failure.empty()) {
+    out_.end = PathEnd::NoEquilibrium;
+    out_.reason = "no equilibrium of the network found from q/P = " + std::to_string(q_) + ": " + cr.failure;
+    return false;
+  }
   if (cr.md_failed) {
     out_.end = PathEnd::NoEquilibrium;
     char buf[400];

@@ -32,6 +32,12 @@ namespace qg::statics {
 
 enum class PathControl { Stress, Strain };
 
+// How an axial-strain increment with no equilibrium near the last one (a snap-through) is
+// crossed: MD relaxation of the network (md::relax_at_fixed_axial_strain), or Ipopt's minimizer
+// of the network's incremental energy (energy_step.hpp), MD relaxation where the minimizer fails.
+// Either is finished by Newton.
+enum class SnapCrossing { MdRelaxation, EnergyMinimization };
+
 // Where a path is, reported through PathSettings::on_progress (the library prints nothing).
 struct PathProgress {
   std::size_t increment = 0;    // accepted increments so far
@@ -71,6 +77,7 @@ struct PathSettings {
   // fixed axial strain with the lateral stresses held (md::relax_at_fixed_axial_strain, viscous
   // normal damping relax_zeta, at most relax_steps steps), finished by Newton. 0 steps: off.
   long relax_steps = 400000;
+  SnapCrossing crossing = SnapCrossing::MdRelaxation;
   int relax_after_halvings = 3;
   double relax_zeta = 0.5;
   // With relaxations, q/P drops at each snap and rises again; the path ends as LimitLoad when q/P
@@ -163,6 +170,11 @@ struct PathResult {
   int relaxations = 0;                    // increments crossed by MD relaxation (PathSettings::relax_steps)
   long relax_md_steps = 0;
   double relax_seconds = 0;
+  // SnapCrossing::EnergyMinimization: crossings the minimizer made, those it failed (then
+  // crossed by MD relaxation), its Ipopt iterations and wall time.
+  int energy_crossings = 0, energy_failures = 0;
+  long energy_iterations = 0;
+  double energy_seconds = 0;
   double factor_seconds = 0, gmres_seconds = 0, assembly_seconds = 0;  // wall time of each part
   double setup_seconds = 0;      // pattern, slots and symbolic analysis (once per path)
   // Finer profile (wall time): the preconditioner's solves inside gmres_seconds, the residual
