@@ -186,8 +186,8 @@ void Engine::run(long steps) {
   // One parallel region for all the steps: thread 0 does the serial part between two steps
   // (the control, the cell, the split, a list rebuild) while the others wait on a step counter.
   // The same functions in the same order as step(), so bitwise the same trajectory; what it saves
-  // is the runtime's fork and join, ~3.5 us a step on the benchmark VM against ~0.2 us for the
-  // counters (docs/benchmarks.md), in a ~150 us step.
+  // is the runtime's fork and join at every step, an order of magnitude dearer than the step
+  // counters (docs/md-engine.md, "Threads and determinism").
   StepSetup s = begin_step(threads);
 #pragma omp parallel num_threads(threads)
   {

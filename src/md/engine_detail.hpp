@@ -27,9 +27,8 @@ inline double now() { return omp_get_wtime(); }
 // Until a counter another thread raises reaches `target`: spin (the others are usually
 // microseconds away), then yield, since with more threads than cores the thread waited for may
 // need this one's core to get there. The spin has no PAUSE: a hypervisor's pause-loop exiting
-// can take a vCPU that runs PAUSE in a loop off its core, and on the benchmark VM, at a time the
-// host was busy, runs with PAUSE here reached 1.37-1.61e7 particle-steps/s and runs without
-// 1.68-1.78e7 (3 alternating pairs; docs/benchmarks.md).
+// can take a vCPU that runs PAUSE in a loop off its core, which slows the whole step on a busy
+// host (docs/md-engine.md, "Threads and determinism").
 inline void spin_until(const std::atomic<long>& counter, long target) {
   for (long spins = 0; counter.load(std::memory_order_acquire) < target; ++spins)
     if (spins > 4000) std::this_thread::yield();

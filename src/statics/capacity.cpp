@@ -48,10 +48,10 @@ struct Problem {
   std::chrono::steady_clock::time_point start;
 };
 
-// The cone is written mu^2 fn^2 - |ft|^2 >= 0 with the bound fn >= 0. Tried and dropped:
-// mu fn - sqrt(|ft|^2 + eps^2) >= 0 (concave, strictly inside the cone): with eps = 1e-9 its
-// curvature 1/eps at ft = 0 (all contacts of the 10 kPa A state) stalled Ipopt at a primal
-// infeasibility of 0.1 for hundreds of iterations on A-1-100000.
+// The cone is written mu^2 fn^2 - |ft|^2 >= 0 with the bound fn >= 0, not as the smooth concave
+// mu fn - sqrt(|ft|^2 + eps^2) >= 0 (strictly inside the cone): its curvature 1/eps at ft = 0,
+// where every contact of a state assembled without friction sits, stalls Ipopt
+// (docs/indeterminacy.md, "Capacity").
 class CapacityNlp : public Ipopt::TNLP {
  public:
   explicit CapacityNlp(Problem& p) : p_(p) {}

@@ -22,8 +22,8 @@ struct CompressResult {
 // equilibrium or options.max_steps. state.contacts holds the final contacts on return.
 // The rate cap settings.control_inertia applies while the pressure is more than 1% off its
 // target; from then on the cap is at most kSettleInertia, so that the cell stops shearing the
-// packing faster than it can settle (with 1e-2 throughout, a 4000-grain frictionless packing
-// at 10 kPa kept rearranging for 10^6 steps, its axial stresses 0.5% apart).
+// packing faster than it can settle (a near-jammed frictionless packing under the faster cap
+// keeps rearranging: docs/md-engine.md, "Integration and cell").
 constexpr double kSettleInertia = 1e-3;
 CompressResult compress_isotropic(State& state, double pressure, const Settings& settings,
                                   const RunOptions& options);

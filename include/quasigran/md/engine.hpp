@@ -38,8 +38,7 @@ struct Settings {
   double control_inertia = 1e-3;
   // No cell motion while |sigma_target - sigma_aa| < deadband * P. Without it a near-jammed
   // frictionless packing is squeezed forever by errors of 1e-4 P and never stops rearranging
-  // (seen at N = 4000, 10 kPa: kinetic energy stuck 300x above the criterion). Half the
-  // equilibrium tolerance on the stresses.
+  // (docs/md-engine.md, "Integration and cell"). Half the equilibrium tolerance on the stresses.
   double control_deadband = 0.5e-4;
   double pressure_scale = 0.0;  // P used for the control and the equilibrium criteria; 0 = derive
 };
