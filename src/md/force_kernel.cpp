@@ -66,11 +66,8 @@ struct ChunkSums {
   gather3(A.x, pa, xa);
   gather3(A.x, pb, xb);
   Pd r[3];
-  for (int a = 0; a < 3; ++a) {  // Cell::min_image with 1/L
-    const Pd d = xb[a] - xa[a];
-    const Pd q = d * inv_L[a];
-    r[a] = d - cell.L[a] * simd::trunc(q + select(q >= 0.0, splat(0.5), splat(-0.5)));
-  }
+  // The separations' minimum image: Cell::min_image's rule, on the lanes.
+  for (int a = 0; a < 3; ++a) r[a] = min_image_component(xb[a] - xa[a], cell.L[a], inv_L[a]);
   in.r = {r[0], r[1], r[2]};
   BatchHistory hist;
   hist.touching = mask_of(load(A.touching + p));

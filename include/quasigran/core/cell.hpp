@@ -1,10 +1,42 @@
 #pragma once
 // Orthorhombic periodic cell. Strains use soil-mechanics signs: shrinking is positive.
+#include "quasigran/core/lanes.hpp"
 #include "quasigran/core/types.hpp"
 
 #include <cmath>
 
 namespace qg {
+
+// The nearest integer, ties to even, of a double or of each SIMD lane (lanes::Pd).
+[[gnu::always_inline]] inline double nearest_integer(double q) { return std::nearbyint(q); }
+[[gnu::always_inline]] inline lanes::Pd nearest_integer(const lanes::Pd& q) {
+#if defined(QG_LANES_AVX512)
+  const __m512d v = reinterpret_cast<__m512d>(q);
+  return reinterpret_cast<lanes::Pd>(_mm512_mask_roundscale_pd(v, 0xff, v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+#elif defined(__AVX2__)  // 4 lanes (lanes.hpp)
+  return reinterpret_cast<lanes::Pd>(
+      _mm256_round_pd(reinterpret_cast<__m256d>(q), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+#elif defined(__SSE4_1__)  // 2 lanes
+  return reinterpret_cast<lanes::Pd>(
+      _mm_round_pd(reinterpret_cast<__m128d>(q), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+#else
+  lanes::Pd out{};
+  for (int k = 0; k < lanes::kLanes; ++k) out[k] = std::nearbyint(q[k]);
+  return out;
+#endif
+}
+
+// The minimum-image rule, the one definition of it: the component d of a separation along an
+// axis of period L, minus the multiple of L nearest to it, the multiple d * (1 / L) rounded to
+// nearest, ties to even (inv_L = 1 / L, a product rather than a division: the MD force kernel
+// takes it once per step). On a double (Cell::min_image) or on SIMD lanes, one pair per lane
+// (the force kernel), so that both pick the same image for every pair, ties included. A tie has
+// two images of equal length: a pair half a cell apart, beyond contact range in any cell wider
+// than two diameters.
+template <class T>
+[[gnu::always_inline]] inline T min_image_component(const T& d, double L, double inv_L) {
+  return d - L * nearest_integer(d * inv_L);
+}
 
 struct Cell {
   Vec3 L{1, 1, 1};   // current edge lengths
@@ -13,14 +45,9 @@ struct Cell {
   double volume() const { return L.prod(); }
   double volume0() const { return L0.prod(); }
 
-  // Shortest periodic image of a separation vector: d minus the nearest lattice vector, the
-  // multiple rounded to nearest, ties to even. The one minimum image outside the MD engine's SIMD
-  // force kernel (src/md/engine.cpp), which truncates q +- 1/2, q = d_a * (1 / L_a), in its lanes
-  // (ties away from zero): the two pick different images only for |d_a| within a few ulps of
-  // L_a / 2 (a tie has two images of equal length), a pair half a cell apart, far beyond contact
-  // range in any cell wider than two diameters.
+  // Shortest periodic image of a separation vector (min_image_component on each axis).
   Vec3 min_image(Vec3 d) const {
-    for (int a = 0; a < 3; ++a) d[a] -= L[a] * std::nearbyint(d[a] / L[a]);
+    for (int a = 0; a < 3; ++a) d[a] = min_image_component(d[a], L[a], 1.0 / L[a]);
     return d;
   }
   // Position folded into [0, L).
