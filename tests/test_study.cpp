@@ -1,10 +1,14 @@
 // Tests of the scene jobs' arithmetic (study/static_vs_md.hpp, study/triax_study.hpp) on
 // hand-made curves and settings with known answers, of a study that keeps finished runs, and of
-// the progress events' round trip (study/events.hpp).
+// the progress events' round trip (study/events.hpp), and of the MD jobs' option checks
+// (study/md_jobs.hpp: the one message the CLI and Python give).
 #include "quasigran/core/types.hpp"
 #include "quasigran/study/events.hpp"
+#include "quasigran/study/md_jobs.hpp"
 #include "quasigran/study/static_vs_md.hpp"
 #include "quasigran/study/triax_study.hpp"
+
+#include "error_of.hpp"
 
 #include <gtest/gtest.h>
 
@@ -195,4 +199,57 @@ TEST(SceneEvents, ReportsRoundTripThroughJson) {
   EXPECT_EQ(back.q_over_P, 0.35);
   EXPECT_EQ(back.n_open, 3);
   EXPECT_EQ(back.seconds_left, -1);
+}
+
+TEST(MdJobOptions, BadValuesAreRefusedBeforeTheRunNamingTheOption) {
+  using qg::tests::error_of;
+  study::GasOptions g;
+  g.grains = 1;
+  EXPECT_EQ(error_of([&] { study::run_gas(g); }), "--grains: value must be in [2, 100000000] (got 1)");
+  g = {};
+  g.solid_fraction = 0.5;
+  EXPECT_EQ(error_of([&] { study::run_gas(g); }), "--solid-fraction: value must be in [1e-06, 0.4] (got 0.5)");
+  g = {};
+  g.diameter = 1e-3;
+  g.size_distribution = "uniform:0.7e-3:1.3e-3";
+  EXPECT_EQ(error_of([&] { study::run_gas(g); }),
+            "--diameter excludes --size-distribution (equal spheres, or a size distribution)");
+  g.diameter = -1e-3;
+  EXPECT_EQ(error_of([&] { study::run_gas(g); }), "--diameter: value must be positive (got -0.001)");
+
+  // compress and triax check before they touch the (here empty) state
+  const std::string out = (fs::temp_directory_path() / "qg-md-options-never-written.state").string();
+  study::CompressOptions c;
+  EXPECT_EQ(error_of([&] { study::run_compress(State{}, c); }), "--out is required");
+  c.out = out;
+  c.dt_safety = 0.9;
+  EXPECT_EQ(error_of([&] { study::run_compress(State{}, c); }), "--dt-safety: value must be in [0.0001, 0.5] (got 0.9)");
+  c = {};
+  c.out = out;
+  c.mu = -0.1;
+  EXPECT_EQ(error_of([&] { study::run_compress(State{}, c); }), "--mu: value must be non-negative (got -0.1)");
+  c.mu = 0;  // a value, not "the state's"
+  c.max_steps = 0;
+  EXPECT_EQ(error_of([&] { study::run_compress(State{}, c); }), "--max-steps: value must be positive (got 0)");
+  EXPECT_FALSE(fs::exists(out));
+
+  study::TriaxOptions t;
+  t.strain_max = 0.6;
+  EXPECT_EQ(error_of([&] { study::run_triax(State{}, "", t); }), "--strain-max: value must be in [1e-09, 0.5] (got 0.6)");
+  t = {};
+  t.inertia = 0;
+  EXPECT_EQ(error_of([&] { study::run_triax(State{}, "", t); }), "--inertia: value must be in [1e-07, 1] (got 0)");
+  t = {};
+  t.zeta = 1.5;
+  EXPECT_EQ(error_of([&] { study::run_triax(State{}, "", t); }), "--zeta: value must be in [0, 1] (got 1.5)");
+  t = {};
+  t.pressure = -5;
+  EXPECT_EQ(error_of([&] { study::run_triax(State{}, "", t); }),
+            "--pressure: value must be positive (or 0: the state's mean stress) (got -5)");
+
+  study::PrepareOptions p;
+  p.out = (fs::temp_directory_path() / "qg-md-options-never-made").string();
+  p.pressures = {1e5, -5};
+  EXPECT_EQ(error_of([&] { study::run_prepare(p); }), "--pressures: value must be positive (got -5)");
+  EXPECT_FALSE(fs::exists(p.out));
 }

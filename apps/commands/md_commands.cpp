@@ -45,7 +45,7 @@ Command add_compress_command(CLI::App& app) {
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("compress", "isotropic compression to equilibrium (MD)");
   cmd->add_option("STATE", a->input, "initial state")->required();
-  cmd->add_option("--out", a->compress.out, "equilibrium state to write")->required();
+  cmd->add_option("--out", a->compress.out, "equilibrium state to write (required)");
   add_compress_options(cmd, a->compress);
   return {cmd, [a] {
             State state = read_state(a->input);
@@ -57,7 +57,7 @@ Command add_prepare_command(CLI::App& app) {
   auto a = std::make_shared<study::PrepareOptions>();
   auto* cmd = app.add_subcommand("prepare", "prepare isotropic states by protocol A or C, and the pressure ladder");
   add_prepare_options(cmd, *a);
-  cmd->add_option("--out", a->out, "output directory")->required();
+  cmd->add_option("--out", a->out, "output directory (required)");
   return {cmd, [a] { return study::run_prepare(*a, {print_md_event, &g_stop}).exit_status; }};
 }
 

@@ -16,10 +16,7 @@ set(QG_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/quasigran)
 file(GLOB QG_PYTHON_BINDINGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # NO_EXTRAS: no link-time optimization (the library is not built for it) and no stripping.
 pybind11_add_module(_quasigran MODULE NO_EXTRAS ${QG_PYTHON_BINDINGS})
-target_link_libraries(_quasigran PRIVATE quasigran_lib CLI11::CLI11)
-# md_bindings.cpp parses the MD jobs' keyword arguments with the CLI's own options
-# (apps/commands/md_options.hpp, header-only).
-target_include_directories(_quasigran PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+target_link_libraries(_quasigran PRIVATE quasigran_lib)
 target_compile_options(_quasigran PRIVATE ${QG_WARNINGS})
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(_quasigran PRIVATE -Wno-maybe-uninitialized)  # GCC bug 105593, as above

@@ -1,77 +1,72 @@
-// The MD jobs for Python: gas, compress, prepare, triax (quasigran/study/md_jobs.hpp). The keyword
-// arguments reach C++ as the command's option words (quasigran/__init__.py writes
-// strain_max=0.01 as "--strain-max 0.01") and are parsed by the command's own CLI11 options
-// (apps/commands/md_options.hpp): Python accepts what the CLI accepts, reads every number the
-// way the CLI does, and refuses a bad value with the CLI's message (as quasigran.Error).
+// The MD jobs for Python: gas, compress, prepare, triax (quasigran/study/md_jobs.hpp). As the
+// static solver's (statics_bindings.cpp), the jobs' Options structs are bound field by field with
+// the library's defaults; quasigran/__init__.py sets them from keyword arguments, and the jobs
+// check the values, refusing a bad one with the CLI's message (as quasigran.Error).
 #include "bindings.hpp"
 
-#include "commands/md_options.hpp"
 #include "quasigran/io/state_io.hpp"
+#include "quasigran/study/md_jobs.hpp"
 #include "quasigran/study/scene.hpp"
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
-#include <algorithm>
-
 namespace qg::python {
 
 namespace {
 
-// The CLI11 options of one MD command, bound to `o`; --out as the command has it (required by
-// compress and prepare; optional from Python for gas, which then only returns the state).
-template <class Options>
-void add_options(CLI::App& app, Options& o);
-template <>
-void add_options(CLI::App& app, study::GasOptions& o) {
-  cli::add_gas_options(&app, o);
-  app.add_option("--out", o.out);
-}
-template <>
-void add_options(CLI::App& app, study::CompressOptions& o) {
-  cli::add_compress_options(&app, o);
-  app.add_option("--out", o.out)->required();
-}
-template <>
-void add_options(CLI::App& app, study::PrepareOptions& o) {
-  cli::add_prepare_options(&app, o);
-  app.add_option("--out", o.out)->required();
-}
-template <>
-void add_options(CLI::App& app, study::TriaxOptions& o) {
-  cli::add_triax_options(&app, o);
-}
-
-// The options from the words; a CLI11 error becomes qg::Error with the CLI's message.
-template <class Options>
-Options parse(const char* command, std::vector<std::string> words) {
-  CLI::App app{command};
-  app.set_help_flag();
-  Options o;
-  add_options(app, o);
-  std::reverse(words.begin(), words.end());  // CLI11's order for a vector of arguments
-  try {
-    app.parse(words);
-  } catch (const CLI::ParseError& e) {
-    throw Error(e.what());
-  }
-  return o;
-}
-
-// The keyword names of a command (option names with '-' -> '_') and which of them are flags.
-template <class Options>
-py::dict keywords(const char* command) {
-  CLI::App app{command};
-  app.set_help_flag();
-  Options o;
-  add_options(app, o);
-  py::dict d;
-  for (const CLI::Option* opt : app.get_options())
-    for (std::string name : opt->get_lnames()) {
-      std::replace(name.begin(), name.end(), '-', '_');
-      d[py::str(name)] = py::bool_(opt->get_expected_max() == 0);  // a flag takes no value
-    }
-  return d;
+void bind_md_options(py::module_& m) {
+  using G = study::GasOptions;
+  py::class_<G>(m, "GasOptions")
+      .def(py::init<>())
+      .def_readwrite("grains", &G::grains)
+      .def_readwrite("solid_fraction", &G::solid_fraction)
+      .def_readwrite("seed", &G::seed)
+      .def_readwrite("diameter", &G::diameter)
+      .def_readwrite("size_distribution", &G::size_distribution)
+      .def_readwrite("out", &G::out);
+  using C = study::CompressOptions;
+  py::class_<C>(m, "CompressOptions")
+      .def(py::init<>())
+      .def_readwrite("pressure", &C::pressure)
+      .def_readwrite("mu", &C::mu)
+      .def_readwrite("zeta", &C::zeta)
+      .def_readwrite("max_steps", &C::max_steps)
+      .def_readwrite("control_inertia", &C::control_inertia)
+      .def_readwrite("control_gain", &C::control_gain)
+      .def_readwrite("dt_safety", &C::dt_safety)
+      .def_readwrite("ncc", &C::ncc)
+      .def_readwrite("out", &C::out);
+  using P = study::PrepareOptions;
+  py::class_<P>(m, "PrepareOptions")
+      .def(py::init<>())
+      .def_readwrite("protocol", &P::protocol)
+      .def_readwrite("grains", &P::grains)
+      .def_readwrite("seeds", &P::seeds)
+      .def_readwrite("pressures", &P::pressures)
+      .def_readwrite("max_steps", &P::max_steps)
+      .def_readwrite("size_distribution", &P::size_distribution)
+      .def_readwrite("out", &P::out);
+  using T = study::TriaxOptions;
+  py::class_<T>(m, "TriaxOptions")
+      .def(py::init<>())
+      .def_readwrite("inertia", &T::inertia)
+      .def_readwrite("strain_max", &T::strain_max)
+      .def_readwrite("reverse_at", &T::reverse_at)
+      .def_readwrite("pressure", &T::pressure)
+      .def_readwrite("zeta", &T::zeta)
+      .def_readwrite("mu", &T::mu)
+      .def_readwrite("ncc", &T::ncc)
+      .def_readwrite("record_strain", &T::record_strain)
+      .def_readwrite("control_bandwidth", &T::control_bandwidth)
+      .def_readwrite("max_steps", &T::max_steps)
+      .def_readwrite("out", &T::out)
+      .def_readwrite("state_out", &T::state_out)
+      .def_readwrite("state_at_reversal", &T::state_at_reversal)
+      .def_readwrite("save_states_every", &T::save_states_every)
+      .def_readwrite("save_states_at", &T::save_states_at)
+      .def_readwrite("save_states_prefix", &T::save_states_prefix)
+      .def_readwrite("relax_saved_states", &T::relax_saved_states);
 }
 
 // What every MD result carries to the Python layer.
@@ -87,6 +82,7 @@ py::dict result_dict(study::JobResult& r) {
 }  // namespace
 
 void bind_md(py::module_& m) {
+  bind_md_options(m);
   m.def("run_scene", [](const std::string& path, const py::object& progress) {
     const study::SceneOutcome o = run_job(progress, [&](const study::Hooks& h) { return study::run_scene(path, h); });
     py::dict d;
@@ -95,42 +91,31 @@ void bind_md(py::module_& m) {
     d["summary"] = to_python(o.summary);
     return d;
   }, py::arg("path"), py::arg("progress") = py::none());
-  m.def("md_keywords", [](const std::string& command) {
-    if (command == "gas") return keywords<study::GasOptions>("gas");
-    if (command == "compress") return keywords<study::CompressOptions>("compress");
-    if (command == "prepare") return keywords<study::PrepareOptions>("prepare");
-    if (command == "triax") return keywords<study::TriaxOptions>("triax");
-    throw Error("md_keywords: no MD command '" + command + "'");
-  }, py::arg("command"), "the keyword arguments of an MD command: name -> is a flag");
-  m.def("gas", [](const std::vector<std::string>& words) {
-    const auto o = parse<study::GasOptions>("gas", words);
+  m.def("gas", [](const study::GasOptions& o) {
     auto r = run_job(py::none(), [&](const study::Hooks& h) { return study::run_gas(o, h); });
     return result_dict(r);
-  }, py::arg("words"));
-  m.def("compress", [](const State& s, const std::vector<std::string>& words, const py::object& progress) {
-    const auto o = parse<study::CompressOptions>("compress", words);
+  }, py::arg("options"));
+  m.def("compress", [](const State& s, const study::CompressOptions& o, const py::object& progress) {
     auto r = run_job(progress, [&](const study::Hooks& h) { return study::run_compress(s, o, h); });
     py::dict d = result_dict(r);
     d["state_file"] = r.state_file;
     return d;
-  }, py::arg("state"), py::arg("words"), py::arg("progress") = py::none());
-  m.def("prepare", [](const std::vector<std::string>& words, const py::object& progress) {
-    const auto o = parse<study::PrepareOptions>("prepare", words);
+  }, py::arg("state"), py::arg("options"), py::arg("progress") = py::none());
+  m.def("prepare", [](const study::PrepareOptions& o, const py::object& progress) {
     auto r = run_job(progress, [&](const study::Hooks& h) { return study::run_prepare(o, h); });
     py::dict d = result_dict(r);
     py::list files;
     for (const auto& p : r.prepared) files.append(p.file);
     d["files"] = files;
     return d;
-  }, py::arg("words"), py::arg("progress") = py::none());
-  m.def("triax", [](const State& s, const std::string& input, const std::vector<std::string>& words,
+  }, py::arg("options"), py::arg("progress") = py::none());
+  m.def("triax", [](const State& s, const std::string& input, const study::TriaxOptions& o,
                     const py::object& progress) {
-    const auto o = parse<study::TriaxOptions>("triax", words);
     auto r = run_job(progress, [&](const study::Hooks& h) { return study::run_triax(s, input, o, h); });
     py::dict d = result_dict(r);
     d["end_reason"] = md::to_string(r.md.end);
     return d;
-  }, py::arg("state"), py::arg("input"), py::arg("words"), py::arg("progress") = py::none());
+  }, py::arg("state"), py::arg("input"), py::arg("options"), py::arg("progress") = py::none());
 }
 
 }  // namespace qg::python

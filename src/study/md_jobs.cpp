@@ -7,6 +7,8 @@
 #include "quasigran/md/gas.hpp"
 #include "quasigran/study/events.hpp"
 
+#include "option_checks.hpp"
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +19,8 @@ namespace qg::study {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
+using detail::require_in;
+using detail::require_positive;
 
 // --- tables --------------------------------------------------------------------
 
@@ -93,9 +97,46 @@ SizeDistribution parse_size_option(const std::string& text) {
 
 // --- gas -----------------------------------------------------------------------
 
+namespace {
+
+// The grain count of gas and prepare: at least a pair.
+void check_grains(std::size_t grains) { require_in<std::size_t>("--grains", grains, 2, 100'000'000); }
+
+void check_gas_options(const GasOptions& o) {
+  check_grains(o.grains);
+  require_in("--solid-fraction", o.solid_fraction, 1e-6, 0.4);
+  if (o.diameter) require_positive("--diameter", *o.diameter);
+  if (o.diameter && !o.size_distribution.empty())
+    throw Error("--diameter excludes --size-distribution (equal spheres, or a size distribution)");
+}
+
+void check_compress_options(const CompressOptions& o) {
+  if (o.out.empty()) throw Error("--out is required");
+  require_positive("--pressure", o.pressure);
+  if (o.mu) detail::require_non_negative("--mu", *o.mu);
+  if (o.zeta) require_in("--zeta", *o.zeta, 0.0, 1.0);
+  require_positive("--max-steps", o.max_steps);
+  require_positive("--control-inertia", o.control_inertia);
+  require_positive("--control-gain", o.control_gain);
+  require_in("--dt-safety", o.dt_safety, 1e-4, 0.5);
+}
+
+void check_prepare_options(const PrepareOptions& o) {
+  if (o.out.empty()) throw Error("--out is required");
+  if (o.protocol != "A" && o.protocol != "C")
+    throw Error("--protocol: unknown protocol '" + o.protocol + "' (known: A, C)");
+  check_grains(o.grains);
+  for (const double p : o.pressures) require_positive("--pressures", p);
+  require_positive("--max-steps", o.max_steps);
+}
+
+}  // namespace
+
 JobResult run_gas(const GasOptions& o, const Hooks&) {
-  const SizeDistribution sizes = o.size_distribution.empty() ? SizeDistribution::monodisperse(o.diameter)
-                                                             : parse_size_option(o.size_distribution);
+  check_gas_options(o);
+  const SizeDistribution sizes = o.size_distribution.empty()
+                                     ? SizeDistribution::monodisperse(o.diameter.value_or(GasOptions::default_diameter))
+                                     : parse_size_option(o.size_distribution);
   JobResult r;
   r.state = md::random_gas(o.grains, o.solid_fraction, o.seed, sizes);
   if (!o.out.empty()) write_state(r.state, o.out);
@@ -105,8 +146,9 @@ JobResult run_gas(const GasOptions& o, const Hooks&) {
 // --- compress --------------------------------------------------------------------
 
 CompressJobResult run_compress(State state, const CompressOptions& o, const Hooks& hooks) {
-  if (o.mu >= 0) state.material.mu = o.mu;
-  if (o.zeta >= 0) state.material.zeta = o.zeta;
+  check_compress_options(o);
+  if (o.mu) state.material.mu = *o.mu;
+  if (o.zeta) state.material.zeta = *o.zeta;
   md::Settings settings;
   settings.control_inertia = o.control_inertia;
   settings.control_gain = o.control_gain;
@@ -171,8 +213,7 @@ json read_prepare_summary(const fs::path& path) {
 }  // namespace
 
 PrepareJobResult run_prepare(const PrepareOptions& opt, const Hooks& hooks) {
-  if (opt.protocol != "A" && opt.protocol != "C")
-    throw Error("--protocol: unknown protocol '" + opt.protocol + "' (known: A, C)");
+  check_prepare_options(opt);
   md::PrepareOptions o;
   if (!opt.size_distribution.empty()) o.sizes = parse_size_option(opt.size_distribution);
   o.protocol = opt.protocol[0];

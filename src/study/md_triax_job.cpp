@@ -4,6 +4,8 @@
 #include "quasigran/study/md_jobs.hpp"
 #include "quasigran/study/events.hpp"
 
+#include "option_checks.hpp"
+
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
@@ -97,8 +99,25 @@ void make_parent(const std::string& path, const char* option) {
     throw Error(std::string(option) + ": cannot create directory '" + parent.string() + "'");
 }
 
-// The checks of the options that CLI11 cannot make, before anything runs.
+// The checks of the options, before anything runs.
+void check_triax_values(const TriaxOptions& a) {
+  using detail::require_in;
+  using detail::require_non_negative;
+  using detail::require_positive;
+  require_in("--inertia", a.inertia, 1e-7, 1.0);
+  require_in("--strain-max", a.strain_max, 1e-9, 0.5);
+  if (a.pressure < 0) detail::bad_value("--pressure", "positive (or 0: the state's mean stress)", a.pressure);
+  if (a.zeta) require_in("--zeta", *a.zeta, 0.0, 1.0);
+  if (a.mu) require_non_negative("--mu", *a.mu);
+  if (a.record_strain < 0) detail::bad_value("--record-strain", "positive (or 0: automatic)", a.record_strain);
+  require_in("--control-bandwidth", a.control_bandwidth, 1e-3, 10.0);
+  require_positive("--max-steps", a.max_steps);
+  if (a.save_states_every < 0) detail::bad_value("--save-states-every", "positive (or 0: none)", a.save_states_every);
+  if (a.relax_saved_states < 0) detail::bad_value("--relax-saved-states", "positive (or 0: none)", a.relax_saved_states);
+}
+
 void check_triax_options(const TriaxOptions& a, bool path_snapshots) {
+  check_triax_values(a);
   // Fail before the run, not after it, when the results cannot be written.
   make_parent(a.out, "--out");
   if (!a.state_at_reversal.empty()) make_parent(a.state_at_reversal, "--state-at-reversal");
@@ -116,8 +135,8 @@ void check_triax_options(const TriaxOptions& a, bool path_snapshots) {
 TriaxJobResult run_triax(State state, const std::string& input, const TriaxOptions& a, const Hooks& hooks) {
   const bool path_snapshots = a.save_states_every > 0 || !a.save_states_at.empty();
   check_triax_options(a, path_snapshots);
-  if (a.mu >= 0) state.material.mu = a.mu;
-  if (a.zeta >= 0) state.material.zeta = a.zeta;
+  if (a.mu) state.material.mu = *a.mu;
+  if (a.zeta) state.material.zeta = *a.zeta;
   const double P = a.pressure > 0 ? a.pressure : contact_stress(state).trace() / 3;
   if (P > 0) {
     const Residuals res = residuals(state, P);

@@ -21,8 +21,8 @@ SceneCompressResult run_scene_compress(const SceneCompressSettings& s, const Hoo
   if (ec || !fs::is_directory(out)) throw Error("compress: cannot create directory '" + s.out + "'");
   CompressOptions o;
   o.pressure = s.pressure;
-  o.mu = s.mu;
-  o.zeta = s.zeta;
+  if (s.mu >= 0) o.mu = s.mu;  // else the gas's own
+  if (s.zeta >= 0) o.zeta = s.zeta;
   o.max_steps = s.max_steps;
   o.control_inertia = s.control_inertia;
   o.out = (out / "state.state").string();

@@ -15,10 +15,7 @@ namespace qg::study {
 namespace {
 
 using detail::bad_value;  // "--name: value must be <what> (got <v>)"
-
-void require_positive(const char* option, double v) {
-  if (!(v > 0)) bad_value(option, "positive", v);
-}
+using detail::require_positive;
 
 }  // namespace
 

@@ -130,7 +130,7 @@ def test_progress_callback_is_called(triaxed):
 
 
 def test_bad_input_raises_the_cli_message(cli, state_a, tmp_path):
-    # a value CLI11 refuses: the same message
+    # a value the job refuses: the same message
     r = run_cli(cli, "compress", state_a, "--pressure", -5, "--out", tmp_path / "x.state", check=False)
     assert r.returncode != 0
     with pytest.raises(qg.Error) as e:
@@ -149,6 +149,58 @@ def test_bad_input_raises_the_cli_message(cli, state_a, tmp_path):
         qg.triax(state_a, strain_maxx=0.1)
     with pytest.raises(TypeError, match="ncc"):
         qg.triax(state_a, ncc="yes")
+
+
+# A bad value of each MD command, by the CLI and by Python: the CLI exits 1 with
+# "quasigran: error: MESSAGE", Python raises quasigran.Error(MESSAGE), MESSAGE naming the option.
+# STATE stands for the default scene's state; OUT for a path in the test's directory.
+BAD_VALUES = [
+    ("gas", ["--grains", 1], dict(grains=1), "--grains: value must be in [2, 100000000] (got 1)"),
+    ("gas", ["--solid-fraction", 0.5], dict(solid_fraction=0.5), "--solid-fraction"),
+    ("gas", ["--diameter", 1e-3, "--size-distribution", "uniform:0.7e-3:1.3e-3"],
+     dict(diameter=1e-3, size_distribution="uniform:0.7e-3:1.3e-3"), "--diameter excludes --size-distribution"),
+    ("compress", ["STATE", "--dt-safety", 0.9], dict(dt_safety=0.9),
+     "--dt-safety: value must be in [0.0001, 0.5] (got 0.9)"),
+    ("compress", ["STATE", "--zeta", 2], dict(zeta=2.0), "--zeta: value must be in [0, 1] (got 2)"),
+    ("compress", ["STATE", "--mu", -1], dict(mu=-1.0), "--mu: value must be non-negative (got -1)"),
+    ("prepare", ["--grains", 1], dict(grains=1), "--grains"),
+    ("prepare", ["--pressures", "1e5,-5"], dict(pressures=[1e5, -5]), "--pressures: value must be positive (got -5)"),
+    ("triax", ["STATE", "--strain-max", 0.6], dict(strain_max=0.6),
+     "--strain-max: value must be in [1e-09, 0.5] (got 0.6)"),
+    ("triax", ["STATE", "--inertia", 0], dict(inertia=0.0), "--inertia: value must be in [1e-07, 1] (got 0)"),
+    ("triax", ["STATE", "--control-bandwidth", 20], dict(control_bandwidth=20.0), "--control-bandwidth"),
+    ("triax", ["STATE", "--max-steps", 0], dict(max_steps=0), "--max-steps: value must be positive (got 0)"),
+]
+
+
+@pytest.mark.parametrize("command,words,keywords,message", BAD_VALUES,
+                         ids=[f"{c}-{next(iter(k))}" for c, _, k, _ in BAD_VALUES])
+def test_bad_md_value_raises_the_cli_message(cli, state_a, tmp_path, command, words, keywords, message):
+    out = {"gas": "x.state", "compress": "x.state", "prepare": "prep", "triax": "t.csv"}[command]
+    words = [state_a if w == "STATE" else w for w in words] + ["--out", tmp_path / out]
+    r = run_cli(cli, command, *words, cwd=tmp_path, check=False)
+    call = {"gas": lambda: qg.gas(out=tmp_path / out, **keywords),
+            "compress": lambda: qg.compress(state_a, out=tmp_path / out, **keywords),
+            "prepare": lambda: qg.prepare(out=tmp_path / out, **keywords),
+            "triax": lambda: qg.triax(state_a, out=tmp_path / out, **keywords)}[command]
+    with pytest.raises(qg.Error) as e:
+        call()
+    assert str(e.value).startswith(message)
+    assert r.returncode == 1 and r.stderr == f"quasigran: error: {e.value}\n"
+    assert sorted(f.name for f in tmp_path.iterdir()) == []  # refused before anything was written
+
+
+def test_unknown_or_mistyped_md_keyword_raises_type_error(state_a):
+    with pytest.raises(TypeError, match=r"^gas\(\) got an unexpected keyword argument 'grain'$"):
+        qg.gas(grain=100)
+    with pytest.raises(TypeError, match=r"^compress\(\) got an unexpected keyword argument 'presure'$"):
+        qg.compress(state_a, presure=1e5, out="never.state")
+    with pytest.raises(TypeError, match=r"^prepare\(\) got an unexpected keyword argument 'json'$"):
+        qg.prepare(json=True, out="never")
+    with pytest.raises(TypeError, match=r"^triax\(\) argument 'max_steps': expected int, got 1.5$"):
+        qg.triax(state_a, max_steps=1.5)
+    with pytest.raises(TypeError, match=r"^triax\(\) argument 'reverse_at': expected list"):
+        qg.triax(state_a, reverse_at="1e-3")
 
 
 def interrupt_after_first_report(events):

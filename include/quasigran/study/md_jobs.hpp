@@ -9,6 +9,10 @@
 // CSV's columns. The job prints nothing; the command turns the progress events and the result
 // into its stderr lines.
 //
+// Each job checks its options before it runs: a bad value is a qg::Error naming the option,
+// "--strain-max: value must be in [1e-09, 0.5] (got 0.6)", the one message the CLI and Python
+// give (the CLI's parser only reads the words).
+//
 // Progress events (Hooks::on_progress), one JSON object each, "stage" naming the job and "kind"
 // the event:
 //   compress / prepare  kind "progress": md::Progress (steps, time, wall_seconds, steps_per_second,
@@ -31,6 +35,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,8 +54,9 @@ struct GasOptions {
   std::size_t grains = 500;
   double solid_fraction = 0.3;
   std::uint64_t seed = 1;
-  double diameter = 1e-3;         // equal spheres, unless size_distribution is given
-  std::string size_distribution;  // SizeDistribution's text form; "" = equal spheres
+  static constexpr double default_diameter = 1e-3;
+  std::optional<double> diameter;  // equal spheres (unset: default_diameter); excludes size_distribution
+  std::string size_distribution;   // SizeDistribution's text form; "" = equal spheres
   std::string out;                // the state file (any write_state format); "" = not written
 };
 JobResult run_gas(const GasOptions& o, const Hooks& hooks = {});
@@ -58,7 +64,7 @@ JobResult run_gas(const GasOptions& o, const Hooks& hooks = {});
 // compress: isotropic compression to equilibrium (md::compress_isotropic).
 struct CompressOptions {
   double pressure = 100e3;
-  double mu = -1, zeta = -1;  // < 0: the state's
+  std::optional<double> mu, zeta;  // unset: the state's
   long max_steps = 2'000'000;
   double control_inertia = md::Settings{}.control_inertia;
   double control_gain = md::Settings{}.control_gain;
@@ -98,7 +104,7 @@ struct TriaxOptions {
   double strain_max = md::TriaxialOptions{}.strain_max;
   std::vector<double> reverse_at;
   double pressure = md::TriaxialOptions{}.pressure;  // 0: the state's mean stress
-  double zeta = -1, mu = -1;                         // < 0: the state's
+  std::optional<double> zeta, mu;                    // unset: the state's
   bool ncc = md::Settings{}.ncc;
   double record_strain = md::TriaxialOptions{}.record_strain;
   double control_bandwidth = md::TriaxialOptions{}.control_bandwidth;

@@ -36,12 +36,16 @@ def _state(x):
 
 
 def _options(cls, command, kwargs):
-    """An options object of the C++ type `cls` with the keyword arguments set; TypeError names an
-    unknown one."""
+    """An options object of the C++ type `cls` (the job's Options, with the library's defaults)
+    with the keyword arguments set. An unknown keyword or a value of the wrong type raises
+    TypeError naming it; None means the default. The values are checked by the job itself, which
+    raises Error with the CLI's message."""
     opts = cls()
     for key, value in kwargs.items():
         if key.startswith("_") or not hasattr(opts, key):
             raise TypeError(f"{command}() got an unexpected keyword argument '{key}'")
+        if value is None:
+            continue
         if isinstance(value, _os.PathLike):
             value = _os.fspath(value)
         elif isinstance(value, (list, tuple)):
@@ -49,7 +53,8 @@ def _options(cls, command, kwargs):
         try:
             setattr(opts, key, value)
         except TypeError:
-            expected = type(getattr(opts, key)).__name__
+            current = getattr(opts, key)
+            expected = "float" if current is None else type(current).__name__
             raise TypeError(f"{command}() argument '{key}': expected {expected}, got {value!r}") from None
     return opts
 
@@ -233,49 +238,6 @@ __all__ += ["moduli", "static_path", "indeterminacy", "capacity",
 
 # --- MD: gas, compress, prepare, triax ----------------------------------------------------------
 
-def _word(command, key, value):
-    """One option value as the command line writes it: numbers exactly (repr of a float reads
-    back bit-identical), lists comma-separated, paths as text."""
-    import numbers
-    if isinstance(value, (str, bytes, _os.PathLike)):
-        return _os.fsdecode(value)
-    if isinstance(value, bool):
-        raise TypeError(f"{command}(): {key} takes a value, not True/False")
-    if isinstance(value, numbers.Integral):
-        return str(int(value))
-    if isinstance(value, numbers.Real):
-        return repr(float(value))
-    try:
-        items = list(value)
-    except TypeError:
-        raise TypeError(f"{command}(): {key}: cannot pass a {type(value).__name__}") from None
-    return ",".join(_word(command, key, v) for v in items)
-
-
-def _words(command, options):
-    """The command-line words of keyword arguments (strain_max=0.01 -> "--strain-max", "0.01"),
-    parsed in C++ by the command's own option parser: the same checks, the same messages. An
-    unknown keyword raises TypeError naming it; None (and an empty list) means "the default"."""
-    known = _q.md_keywords(command)  # name -> is a flag
-    words = []
-    for key, value in options.items():
-        if key not in known:
-            raise TypeError(f"{command}() got an unexpected keyword argument '{key}'")
-        option = "--" + key.replace("_", "-")
-        if value is None:
-            continue
-        if known[key]:
-            if value not in (True, False):
-                raise TypeError(f"{command}(): {key} is a flag: give True or False")
-            if value:
-                words.append(option)
-            continue
-        word = _word(command, key, value)
-        if word != "" or isinstance(value, (str, bytes, _os.PathLike)):
-            words += [option, word]
-    return words
-
-
 class MDResult(Result):
     """Base of the MD results: ``to_dict()`` (the command's JSON summary), ``records`` (dict of
     numpy arrays named like the CSV columns), ``state`` (the final State) and ``exit_status`` (the
@@ -326,20 +288,27 @@ class Triax(MDResult):
 def gas(**options):
     """A random non-overlapping gas (``quasigran gas``). Options: grains, solid_fraction, seed,
     diameter, size_distribution, out (optional here: without it nothing is written)."""
-    return Gas(_q.gas(_words("gas", options)))
+    return Gas(_q.gas(_options(_q.GasOptions, "gas", options)))
 
 
 def compress(state, *, progress=None, **options):
     """Isotropic MD compression to equilibrium (``quasigran compress STATE --out OUT``). Options:
     out (required), pressure, mu, zeta, max_steps, control_inertia, control_gain, dt_safety, ncc.
     The input state is not changed; the result's ``state`` is the compressed one."""
-    return Compress(_q.compress(_state(state), _words("compress", options), progress))
+    opts = _options(_q.CompressOptions, "compress", options)
+    return Compress(_q.compress(_state(state), opts, progress))
 
 
 def prepare(*, progress=None, **options):
     """Protocol A or C and the pressure ladder (``quasigran prepare --out DIR``). Options: out
-    (required), protocol, grains, seeds, pressures, max_steps, size_distribution."""
-    return Prepare(_q.prepare(_words("prepare", options), progress))
+    (required), protocol, grains, seeds ("1-5", "1,4,7", an int or a list of ints), pressures,
+    max_steps, size_distribution."""
+    seeds = options.get("seeds")
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        options["seeds"] = str(seeds)
+    elif isinstance(seeds, (list, tuple)):
+        options["seeds"] = ",".join(str(int(k)) for k in seeds)
+    return Prepare(_q.prepare(_options(_q.PrepareOptions, "prepare", options), progress))
 
 
 def triax(state, *, progress=None, **options):
@@ -348,9 +317,9 @@ def triax(state, *, progress=None, **options):
     (default triax.csv), state_out, state_at_reversal, save_states_every, save_states_at,
     save_states_prefix, relax_saved_states. The summary's "input" is the path given, or "<State>" for a
     State."""
-    words = _words("triax", options)
+    opts = _options(_q.TriaxOptions, "triax", options)
     source = _os.fsdecode(state) if isinstance(state, (str, bytes, _os.PathLike)) else "<State>"
-    return Triax(_q.triax(_state(state), source, words, progress))
+    return Triax(_q.triax(_state(state), source, opts, progress))
 
 
 __all__ += ["gas", "compress", "prepare", "triax", "MDResult", "Gas", "Compress", "Prepare", "Triax"]
