@@ -47,7 +47,7 @@ State make_packing(std::size_t n, const std::string& cache) {
   // A fixed budget, so that the packing is the same on every machine: 120 000 steps bring it to
   // 100 kPa within 1e-4 (full SPEC §3 equilibrium takes several times longer and does not
   // matter for a throughput measurement).
-  md::RunOptions run;
+  md::RunSettings run;
   run.max_steps = 120'000;
   run.on_progress = [](const md::Progress& p) { std::fprintf(stderr, "%s\n", md::format_progress(p).c_str()); };
   md::compress_isotropic(s, 100e3, set, run);

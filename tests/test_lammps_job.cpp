@@ -76,7 +76,7 @@ TEST(LammpsJob, TsujiCoefficientMatchesSpecDamping) {
 TEST(LammpsJob, TriaxScriptCarriesTheEngineNumbers) {
   const State s = read_state(kA);
   const fs::path dir = temp_dir("triax");
-  LammpsJobOptions o;
+  LammpsJobSettings o;
   o.kind = LammpsJobKind::Triax;
   o.inertia = 1e-4;
   o.strain_max = 1e-2;
@@ -122,7 +122,7 @@ TEST(LammpsJob, TriaxScriptCarriesTheEngineNumbers) {
 TEST(LammpsJob, CompressScriptAndOptionChecks) {
   const State s = read_state(kA);
   const fs::path dir = temp_dir("compress");
-  LammpsJobOptions o;
+  LammpsJobSettings o;
   o.kind = LammpsJobKind::Compress;
   o.pressure = 2e5;
   o.zeta = 0;
@@ -133,7 +133,7 @@ TEST(LammpsJob, CompressScriptAndOptionChecks) {
   EXPECT_NE(script.find("damping velocity"), std::string::npos);  // zeta = 0: no damping at all
   EXPECT_NE(script.find("fix             halt all halt 200 v_done > 0.5"), std::string::npos);
   auto bad = [&](auto change, const char* what) {
-    LammpsJobOptions b = o;
+    LammpsJobSettings b = o;
     change(b);
     try {
       write_lammps_job(s, b, dir.string());
@@ -142,10 +142,10 @@ TEST(LammpsJob, CompressScriptAndOptionChecks) {
       EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
     }
   };
-  bad([](LammpsJobOptions& b) { b.pressure = -1; }, "--pressure");
-  bad([](LammpsJobOptions& b) { b.strain_max = 0.7; }, "--strain-max");
-  bad([](LammpsJobOptions& b) { b.dt_safety = 2; }, "--dt-safety");
-  bad([](LammpsJobOptions& b) { b.zeta = 3; }, "--zeta");
+  bad([](LammpsJobSettings& b) { b.pressure = -1; }, "--pressure");
+  bad([](LammpsJobSettings& b) { b.strain_max = 0.7; }, "--strain-max");
+  bad([](LammpsJobSettings& b) { b.dt_safety = 2; }, "--dt-safety");
+  bad([](LammpsJobSettings& b) { b.zeta = 3; }, "--zeta");
   EXPECT_THROW(write_lammps_job(s, o, (dir / "with space").string()), Error);
   fs::remove_all(dir);
 }

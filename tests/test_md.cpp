@@ -139,7 +139,7 @@ State compressed(std::size_t n, double P, double mu, std::uint64_t seed) {
   s.material.zeta = 0.7;
   md::Settings set;
   set.control_inertia = 1e-2;
-  md::RunOptions run;
+  md::RunSettings run;
   run.max_steps = 2'000'000;
   run.progress_seconds = 0;
   const auto result = md::compress_isotropic(s, P, set, run);
@@ -166,7 +166,7 @@ TEST(Engine, AnisotropicStressTargets) {
   s.control.axis[0].value = 150e3;  // sigma_1 = 1.5 P, others at P
   md::Settings set;
   md::Engine e(s, set);
-  md::RunOptions run;
+  md::RunSettings run;
   run.max_steps = 1'000'000;
   run.progress_seconds = 0;
   ASSERT_TRUE(md::run_to_equilibrium(e, run).info.ok());

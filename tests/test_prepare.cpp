@@ -54,8 +54,8 @@ TEST(Prepare, MixingReachesTheCollisionTarget) {
 }
 
 // A small protocol-A run to a single pressure (100 kPa), fast enough for a unit test.
-md::PrepareOptions small_a(std::uint64_t seed, const std::string& dir) {
-  md::PrepareOptions o;
+md::PrepareSettings small_a(std::uint64_t seed, const std::string& dir) {
+  md::PrepareSettings o;
   o.grains = 150;
   o.pressures = {100e3};
   o.seed = seed;
@@ -65,7 +65,7 @@ md::PrepareOptions small_a(std::uint64_t seed, const std::string& dir) {
 }
 
 TEST(Prepare, SameSeedGivesTheSameState) {
-  md::PrepareOptions o = small_a(3, "seed-a");
+  md::PrepareSettings o = small_a(3, "seed-a");
   const auto first = md::prepare(o);
   o.out_dir = temp_dir("seed-b");
   const auto second = md::prepare(o);
@@ -90,7 +90,7 @@ TEST(Prepare, SameSeedGivesTheSameState) {
 
 // A stage whose budget runs out is kept under a name that says so, and the next call resumes it.
 TEST(Prepare, UnfinishedStageIsKeptAndResumed) {
-  md::PrepareOptions o = small_a(9, "resume");
+  md::PrepareSettings o = small_a(9, "resume");
   o.max_steps = 2000;
   const auto cut = md::prepare(o);
   ASSERT_EQ(cut.size(), 1u);
@@ -141,7 +141,7 @@ TEST(Prepare, ShippedStatesAHasHigherCoordinationThanC) {
 }
 
 TEST(Prepare, BadParametersAreRefused) {
-  md::PrepareOptions o;
+  md::PrepareSettings o;
   o.out_dir = temp_dir("bad");
   o.grains = 1;
   EXPECT_THROW(md::prepare(o), Error);

@@ -171,7 +171,7 @@ TEST(SolverInfo, EveryPathEndMapsToAStatus) {
 TEST(SolverInfo, MdRunToEquilibrium) {
   State s = shipped_250();  // an equilibrium at its isotropic pressure
   md::Engine e(s, md::Settings{});
-  md::RunOptions run;
+  md::RunSettings run;
   run.progress_seconds = 0;
   const md::RunResult ok = md::run_to_equilibrium(e, run);
   EXPECT_TRUE(ok.info.ok()) << ok.info.message;
@@ -193,7 +193,7 @@ TEST(SolverInfo, MdRunToEquilibrium) {
 
 TEST(SolverInfo, MdCompress) {
   State s = shipped_250();
-  md::RunOptions run;
+  md::RunSettings run;
   run.progress_seconds = 0;
   run.max_steps = 10;
   const md::CompressResult r = md::compress_isotropic(s, 150e3, md::Settings{}, run);
@@ -214,7 +214,7 @@ TEST(SolverInfo, Triaxial) {
     EXPECT_EQ(std::string(md::to_string(ends[k])), names[k]);
   }
   State s = shipped_250();
-  md::TriaxialOptions o;
+  md::TriaxialSettings o;
   o.progress_seconds = 0;
   o.max_steps = 3;
   const md::TriaxialResult r = md::run_triaxial(s, o);

@@ -32,8 +32,8 @@ State shipped_c() {
 }
 
 // C at 100 kPa, loaded to eps_a = 2e-4 (q/P ~ 0.2) and unloaded to q = 0, at I = 1e-4.
-md::TriaxialOptions reversal_test() {
-  md::TriaxialOptions o;
+md::TriaxialSettings reversal_test() {
+  md::TriaxialSettings o;
   o.inertia = 1e-4;
   o.strain_max = 1e-3;
   o.reverse_at = {2e-4};

@@ -16,8 +16,8 @@ namespace {
 
 State shipped_a() { return read_state(std::string(QG_DATA_DIR) + "/states/A-1-100000.state"); }
 
-md::TriaxialOptions short_test(double strain_max) {
-  md::TriaxialOptions o;
+md::TriaxialSettings short_test(double strain_max) {
+  md::TriaxialSettings o;
   o.inertia = 1e-4;
   o.strain_max = strain_max;
   o.progress_seconds = 0;
@@ -136,7 +136,7 @@ TEST(Triaxial, LostSampleStopsTheTestAndKeepsThePeakReachedBefore) {
   const State c = read_state(std::string(QG_DATA_DIR) + "/states/C-1-10000.state");
   md::Settings ncc;
   ncc.ncc = true;
-  md::TriaxialOptions o = short_test(3e-3);
+  md::TriaxialSettings o = short_test(3e-3);
   State s = c;
   const md::TriaxialResult r = md::run_triaxial(s, o, ncc);
   ASSERT_EQ(r.end, md::TriaxialEnd::SampleLost);

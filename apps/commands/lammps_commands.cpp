@@ -18,7 +18,7 @@ namespace {
 
 struct ExportArgs {
   std::string input, job, out;
-  LammpsJobOptions o;
+  LammpsJobSettings o;
   std::vector<double> reverse_at;
   bool ncc = false;
 };

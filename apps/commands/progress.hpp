@@ -30,7 +30,7 @@ namespace qg::cli {
 void print_path_progress(const statics::PathProgress& p);
 
 // The MD lines on stderr, one per library report (md::format_progress and friends):
-// RunOptions/PrepareOptions::on_progress, PrepareOptions::on_stage, TriaxialOptions::on_start
+// md::RunSettings/PrepareSettings::on_progress, PrepareSettings::on_stage, TriaxialSettings::on_start
 // and ::on_progress.
 void print_md_progress(const md::Progress& p);
 void print_prepare_stage(const md::PrepareStage& s);

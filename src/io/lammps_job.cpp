@@ -49,7 +49,7 @@ const char* const kContactColumns = "c_pp[1] c_pp[2] c_pl[1] c_pl[2] c_pl[3] c_p
 const char* const kTriaxAtomColumns = "id type x y z radius mass v_vx_fluct v_vy_fluct v_vz_fluct omegax omegay omegaz";
 const char* const kRow = "${t},${eps_a},${eps_v},${s1},${s2},${s3},${q_over_P},${z},${phi},${ekin}";
 
-void check_options(const LammpsJobOptions& o) {
+void check_options(const LammpsJobSettings& o) {
   auto positive = [](double v, const char* name) {
     if (!(v > 0) || !std::isfinite(v)) throw Error(std::string(name) + " must be positive, got " + num(v));
   };
@@ -91,7 +91,7 @@ struct Numbers {  // what the script needs beyond the options
   long steps = 0, record_steps = 0;
 };
 
-Numbers derive_numbers(const State& state, const LammpsJobOptions& o, LammpsJob& job) {
+Numbers derive_numbers(const State& state, const LammpsJobSettings& o, LammpsJob& job) {
   Numbers n;
   State s = state;
   if (o.mu >= 0) s.material.mu = o.mu;
@@ -195,7 +195,7 @@ void write_equilibrium_test(std::ostream& o) {
 // Every axis held at P by md::Engine's stress control: eps_dot = clamp(gain (P - s)/P, -1, 1)
 // rate_max, zero inside the deadband; rate_max drops to kSettleInertia / T once the pressure is
 // within 1% of P at a check (md::compress_isotropic). `id` names this stage's fixes.
-void write_stress_control(std::ostream& o, const std::string& id, const Numbers& n, const LammpsJobOptions& opt) {
+void write_stress_control(std::ostream& o, const std::string& id, const Numbers& n, const LammpsJobSettings& opt) {
   const double rmax0 = opt.control_inertia / n.T;
   const double rmax1 = std::min(opt.control_inertia, md::kSettleInertia) / n.T;
   o << "variable        near_" << id << " equal (step%" << opt.check_interval
@@ -307,7 +307,7 @@ void write_final(std::ostream& o, const std::string& job, bool periodic_dumps, c
   o << "print           \"" << kRow << "\" append ${dir}/" << job << ".csv screen no\n";
 }
 
-std::string script_text(const State& state, const LammpsJobOptions& opt, const Numbers& n, const LammpsJob& job,
+std::string script_text(const State& state, const LammpsJobSettings& opt, const Numbers& n, const LammpsJob& job,
                         const std::string& dir) {
   const bool compress = opt.kind == LammpsJobKind::Compress;
   const std::string name = compress ? "compress" : "triax";
@@ -358,7 +358,7 @@ std::string script_text(const State& state, const LammpsJobOptions& opt, const N
 
 }  // namespace
 
-LammpsJob write_lammps_job(const State& state, const LammpsJobOptions& opt, const std::string& dir) {
+LammpsJob write_lammps_job(const State& state, const LammpsJobSettings& opt, const std::string& dir) {
   check_options(opt);
   if (state.grains.size() < 2) throw Error("the state has fewer than 2 grains");
   const std::string lmp_dir = script_dir(dir);

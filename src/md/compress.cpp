@@ -9,7 +9,7 @@
 namespace qg::md {
 
 CompressResult compress_isotropic(State& state, double pressure, const Settings& settings,
-                                  const RunOptions& options) {
+                                  const RunSettings& options) {
   if (!(pressure > 0)) throw Error("compress: the pressure must be positive");
   state.control = Control::isotropic(pressure);
   Engine engine(state, settings);
@@ -17,7 +17,7 @@ CompressResult compress_isotropic(State& state, double pressure, const Settings&
   const auto start = std::chrono::steady_clock::now();
   const long first = engine.steps();
   const double n = static_cast<double>(state.grains.size());
-  RunOptions run = options;
+  RunSettings run = options;
   run.on_check = [&](const Progress& p) {
     out.history.push_back({p.time, p.solid_fraction, p.pressure,
                            2.0 * static_cast<double>(p.contacts) / n, engine.kinetic_energy()});

@@ -70,13 +70,13 @@ namespace {
 
 // Compresses `state` to `pressure` with `mu` during the stage; the written state carries the
 // options' material (mu = 0.3) whatever the stage used.
-PreparedState run_stage(State& state, double pressure, double mu, const PrepareOptions& o,
+PreparedState run_stage(State& state, double pressure, double mu, const PrepareSettings& o,
                         const std::string& path) {
   PreparedState out;
   out.pressure = pressure;
   state.material.mu = mu;
   state.material.zeta = o.assembly_zeta;
-  RunOptions run;
+  RunSettings run;
   run.max_steps = o.max_steps;
   run.stop_requested = o.stop_requested;
   run.progress_seconds = o.progress_seconds;
@@ -98,7 +98,7 @@ PreparedState run_stage(State& state, double pressure, double mu, const PrepareO
 
 // A state found on disk continues this run only if its grains were drawn from the options'
 // distribution (same names are used for every distribution).
-void check_sizes(const State& state, const PrepareOptions& o, const std::string& path) {
+void check_sizes(const State& state, const PrepareSettings& o, const std::string& path) {
   const bool equal = o.sizes.kind == SizeDistribution::Kind::Monodisperse;
   const std::string wanted = equal ? std::string() : o.sizes.to_string();
   if (state.size_distribution != wanted)
@@ -129,8 +129,8 @@ std::string format_prepare_stage(const PrepareStage& s) {
 }
 
 namespace {
-// A stage report for PrepareOptions::on_stage: what every stage says (protocol, seed, grains).
-PrepareStage stage_of(const PrepareOptions& o, PrepareStage::Kind kind) {
+// A stage report for PrepareSettings::on_stage: what every stage says (protocol, seed, grains).
+PrepareStage stage_of(const PrepareSettings& o, PrepareStage::Kind kind) {
   PrepareStage st;
   st.kind = kind;
   st.protocol = o.protocol;
@@ -140,7 +140,7 @@ PrepareStage stage_of(const PrepareOptions& o, PrepareStage::Kind kind) {
 }
 }  // namespace
 
-std::vector<PreparedState> prepare(const PrepareOptions& o) {
+std::vector<PreparedState> prepare(const PrepareSettings& o) {
   if (o.protocol != 'A' && o.protocol != 'C')
     throw Error(std::string("prepare: unknown protocol '") + o.protocol + "' (known: A, C)");
   if (o.grains < 2) throw Error("prepare: need at least 2 grains");
@@ -183,7 +183,7 @@ std::vector<PreparedState> prepare(const PrepareOptions& o) {
         state = random_gas(o.grains, o.gas_solid_fraction, o.seed, o.sizes, o.material);
       } else {
         // C starts from A's state at the first pressure (made, or read back, on the way).
-        PrepareOptions a = o;
+        PrepareSettings a = o;
         a.protocol = 'A';
         a.pressures = {P};
         const auto base = prepare(a);

@@ -17,7 +17,7 @@ std::string format_progress(const Progress& p) {
   return buf;
 }
 
-RunResult run_to_equilibrium(Engine& engine, const RunOptions& options) {
+RunResult run_to_equilibrium(Engine& engine, const RunSettings& options) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   auto last_report = start;

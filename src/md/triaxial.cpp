@@ -84,9 +84,9 @@ struct Branches {
   }
 };
 
-// Why the sample can no longer be held at this row (TriaxialOptions::lost_stress_error and
+// Why the sample can no longer be held at this row (TriaxialSettings::lost_stress_error and
 // min_coordination), or "" while it is.
-std::string sample_lost(const TriaxialRow& r, double P, const TriaxialOptions& o) {
+std::string sample_lost(const TriaxialRow& r, double P, const TriaxialSettings& o) {
   const double lateral = std::max(std::abs(r.sigma2 - P), std::abs(r.sigma3 - P)) / P;
   char buf[200] = "";
   if (lateral > o.lost_stress_error)
@@ -119,7 +119,7 @@ std::string format_triaxial_progress(const TriaxialProgress& p) {
 namespace {
 
 // Refuses options no test can run with, naming the option.
-void check_triaxial_options(const TriaxialOptions& o) {
+void check_triaxial_options(const TriaxialSettings& o) {
   if (!(o.inertia > 0) || !std::isfinite(o.inertia)) throw Error("triax: the inertia number must be positive");
   if (!(o.strain_max > 0) || o.strain_max >= 1) throw Error("triax: the maximum strain must be in (0, 1)");
   for (std::size_t k = 0; k < o.reverse_at.size(); ++k) {
@@ -143,7 +143,7 @@ void check_triaxial_options(const TriaxialOptions& o) {
 // directions count) and, on the first loading branch, where eps_a first passes each snapshot_at.
 class PathSnapshots {
  public:
-  explicit PathSnapshots(const TriaxialOptions& o) : o_(o), next_every_(o.snapshot_every) {}
+  explicit PathSnapshots(const TriaxialSettings& o) : o_(o), next_every_(o.snapshot_every) {}
   // After each step: true when a snapshot is due at axial strain eps on branch `branch`.
   bool due(double eps, int branch) {
     travelled_ += std::abs(eps - eps_prev_);
@@ -162,7 +162,7 @@ class PathSnapshots {
   int next_index() { return ++taken_; }
 
  private:
-  const TriaxialOptions& o_;
+  const TriaxialSettings& o_;
   double travelled_ = 0, eps_prev_ = 0, next_every_;
   std::size_t next_at_ = 0;
   int taken_ = 0;
@@ -170,7 +170,7 @@ class PathSnapshots {
 
 // Why the test ends after this step, if it does: the sample lost, the strain reached, the
 // deviator back to zero on an unloading branch, the step budget, the stop flag.
-std::optional<TriaxialEnd> test_end(const TriaxialResult& out, const TriaxialOptions& o, int direction, double eps,
+std::optional<TriaxialEnd> test_end(const TriaxialResult& out, const TriaxialSettings& o, int direction, double eps,
                                     double q, long steps) {
   if (!out.lost_reason.empty()) return TriaxialEnd::SampleLost;
   if (direction > 0 && eps >= o.strain_max) return TriaxialEnd::StrainMax;
@@ -182,7 +182,7 @@ std::optional<TriaxialEnd> test_end(const TriaxialResult& out, const TriaxialOpt
 
 }  // namespace
 
-TriaxialResult run_triaxial(State& state, const TriaxialOptions& o, Settings settings) {
+TriaxialResult run_triaxial(State& state, const TriaxialSettings& o, Settings settings) {
   check_triaxial_options(o);
   const double P = o.pressure > 0 ? o.pressure : contact_stress(state).trace() / 3;
   if (!(P > 0)) throw Error("triax: the state carries no pressure (give --pressure)");
@@ -363,7 +363,7 @@ nlohmann::json TriaxialResult::summary() const {
   // Peak and dilatancy onset on the first loading branch.
   double peak = -1e300, eps_peak = 0, ev_max = -1e300, eps_ev_max = 0;
   std::size_t last0 = 0;
-  // The peak of the first loading branch while the sample was held (TriaxialOptions).
+  // The peak of the first loading branch while the sample was held (TriaxialSettings).
   const std::size_t held = lost_reason.empty() ? rows.size() : held_rows;
   for (std::size_t k = 0; k < held && rows[k].branch == 0; ++k) {
     last0 = k;

@@ -150,7 +150,7 @@ statics::PathProgress path_progress_of(const json& j) {
   return p;
 }
 
-void forward_triaxial(md::TriaxialOptions& test, const Hooks& hooks) {
+void forward_triaxial(md::TriaxialSettings& test, const Hooks& hooks) {
   test.stop_requested = hooks.stop;
   if (!hooks.on_progress) return;
   test.on_start = [&hooks](const md::TriaxialStart& s) { hooks.on_progress(triaxial_start(s)); };

@@ -154,7 +154,7 @@ CompressJobResult run_compress(State state, const CompressOptions& o, const Hook
   settings.control_gain = o.control_gain;
   settings.dt_safety = o.dt_safety;
   settings.ncc = o.ncc;
-  md::RunOptions run;
+  md::RunSettings run;
   run.max_steps = o.max_steps;
   run.stop_requested = hooks.stop;
   if (hooks.on_progress) run.on_progress = [&](const md::Progress& p) { hooks.on_progress(events::md_progress("compress", p)); };
@@ -214,7 +214,7 @@ json read_prepare_summary(const fs::path& path) {
 
 PrepareJobResult run_prepare(const PrepareOptions& opt, const Hooks& hooks) {
   check_prepare_options(opt);
-  md::PrepareOptions o;
+  md::PrepareSettings o;
   if (!opt.size_distribution.empty()) o.sizes = parse_size_option(opt.size_distribution);
   o.protocol = opt.protocol[0];
   o.grains = opt.grains;

@@ -147,7 +147,7 @@ TriaxJobResult run_triax(State state, const std::string& input, const TriaxOptio
     throw Error("--relax-saved-states needs damping: the state's zeta is 0 (give --zeta, e.g. 0.7)");
   md::Settings settings;
   settings.ncc = a.ncc;
-  md::TriaxialOptions test;
+  md::TriaxialSettings test;
   test.inertia = a.inertia;
   test.strain_max = a.strain_max;
   test.reverse_at = a.reverse_at;

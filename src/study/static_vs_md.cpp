@@ -96,7 +96,7 @@ StaticVsMdResult run_static_vs_md(const StaticVsMdSettings& s, const Hooks& hook
   md_state.material.zeta = s.zeta;
   md::Settings settings;
   settings.ncc = true;
-  md::TriaxialOptions test;
+  md::TriaxialSettings test;
   test.inertia = s.inertia;
   test.strain_max = 1.05 * r.path.records.back().eps_a;
   events::forward_triaxial(test, hooks);

@@ -61,7 +61,7 @@ std::string ensure_state(const TriaxStudySettings& s, const TriaxRun& run, const
   const fs::path dir = s.states;
   const fs::path file = dir / md::state_file_name(run.protocol, run.seed, run.pressure);
   if (fs::exists(file)) return file.string();
-  md::PrepareOptions o;
+  md::PrepareSettings o;
   o.protocol = run.protocol;
   o.seed = run.seed;
   o.grains = s.grains;
@@ -105,7 +105,7 @@ TriaxStudyResult run_triax_study(const TriaxStudySettings& s, const Hooks& hooks
   const std::vector<TriaxRun> runs = study_runs(s);
   const fs::path out = s.out;
   fs::create_directories(out / "runs");
-  md::TriaxialOptions test;
+  md::TriaxialSettings test;
   test.strain_max = s.strain_max;
   test.reverse_at = s.reverse_at;
   test.control_bandwidth = s.control_bandwidth;

@@ -14,7 +14,7 @@ enum class LammpsJobKind { Compress, Triax };
 
 // The options of `quasigran compress` and `quasigran triax` that the script reproduces, with the
 // same defaults and meanings (apps/commands/md_commands.cpp, apps/commands/triax.cpp).
-struct LammpsJobOptions {
+struct LammpsJobSettings {
   LammpsJobKind kind = LammpsJobKind::Triax;
   double pressure = 0;           // compress: target (> 0); triax: lateral stress, 0 = the state's
   double mu = -1, zeta = -1;     // < 0: the state's material
@@ -23,14 +23,14 @@ struct LammpsJobOptions {
   double skin = 0.1;             // Verlet skin in mean diameters (md::Settings::skin)
   // compress: the engine's stress control (md::Settings)
   double control_inertia = 1e-3, control_gain = 0.5, control_deadband = 0.5e-4;
-  // triax (md::TriaxialOptions)
+  // triax (md::TriaxialSettings)
   double inertia = 1e-3, strain_max = 0.05, record_strain = 0, control_bandwidth = 5;
   // Before a triaxial test: at most this many steps with every axis held at P by the compress
   // control, stopped at SPEC §3 equilibrium, to rebuild the tangential forces a data file cannot
   // carry. 0: none.
   long settle_steps = 0;
   long dump_every = 0;           // steps between atom + contact dumps; 0: only the final ones
-  long check_interval = 200;     // steps between equilibrium checks (md::RunOptions)
+  long check_interval = 200;     // steps between equilibrium checks (md::RunSettings)
 };
 
 // What was written and the numbers the script uses.
@@ -47,7 +47,7 @@ struct LammpsJob {
 // Checks the options (Error naming the option), writes DIR/packing.data, DIR/in.compress or
 // DIR/in.triax and DIR/export.json atomically (DIR is created). The script's outputs go to DIR:
 // <job>.csv, <job>.end, final.atoms.dump, final.contacts.dump and dump/ (dump_every > 0).
-LammpsJob write_lammps_job(const State& state, const LammpsJobOptions& options, const std::string& dir);
+LammpsJob write_lammps_job(const State& state, const LammpsJobSettings& options, const std::string& dir);
 
 // LAMMPS's "tsuji" damping polynomial alpha(e) and its inverse on [-1, 1]: pair granular's
 // damping is alpha(e) sqrt(m* FN/h), SPEC §2's is 2 zeta sqrt(m* KN) = 2 zeta sqrt(3/2) sqrt(m* FN/h).

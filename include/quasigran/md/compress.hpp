@@ -26,7 +26,7 @@ struct CompressResult {
 // at 10 kPa kept rearranging for 10^6 steps, its axial stresses 0.5% apart).
 constexpr double kSettleInertia = 1e-3;
 CompressResult compress_isotropic(State& state, double pressure, const Settings& settings,
-                                  const RunOptions& options);
+                                  const RunSettings& options);
 
 // CSV with a header line: time,solid_fraction,pressure,z,kinetic_energy.
 void write_history_csv(const std::vector<HistoryRow>& rows, const std::string& path);

@@ -13,7 +13,7 @@
 
 namespace qg::md {
 
-// One stage of prepare, reported through PrepareOptions::on_stage before it runs.
+// One stage of prepare, reported through PrepareSettings::on_stage before it runs.
 struct PrepareStage {
   enum class Kind {
     Gas,          // protocol A: the random gas is drawn (grains)
@@ -33,7 +33,7 @@ struct PrepareStage {
 // "prepare A seed 1: compressing to 10000 Pa (mu = 0)" (no newline).
 std::string format_prepare_stage(const PrepareStage& s);
 
-struct PrepareOptions {
+struct PrepareSettings {
   char protocol = 'A';                  // 'A' or 'C'
   std::size_t grains = 4000;
   std::uint64_t seed = 1;
@@ -49,7 +49,7 @@ struct PrepareOptions {
   std::string out_dir = ".";
   const std::atomic<bool>* stop_requested = nullptr;
   // Reports (unset: none; the library prints nothing): each stage as it starts, and the
-  // compressions' progress every progress_seconds (RunOptions::on_progress).
+  // compressions' progress every progress_seconds (RunSettings::on_progress).
   std::function<void(const PrepareStage&)> on_stage;
   double progress_seconds = 5.0;
   std::function<void(const Progress&)> on_progress;
@@ -72,7 +72,7 @@ std::string state_file_name(char protocol, std::uint64_t seed, double pressure);
 // back instead of recomputed (after checking that their size distribution is the options'); an
 // .unfinished state of a stage is resumed. Stops at the first
 // stage that does not reach equilibrium. Writes per stage a .history.csv next to the state.
-std::vector<PreparedState> prepare(const PrepareOptions& options);
+std::vector<PreparedState> prepare(const PrepareSettings& options);
 
 // Protocol C's mixing: frictionless, undamped gas in a fixed cell, random velocities (seeded),
 // run until the mean number of collisions per grain (2 x created contacts / N) reaches `target`.

@@ -17,7 +17,7 @@ struct Progress {
   std::size_t contacts = 0;
 };
 
-struct RunOptions {
+struct RunSettings {
   long max_steps = 1'000'000;
   long check_interval = 200;          // steps between equilibrium checks
   double progress_seconds = 5.0;      // wall seconds between progress reports (<= 0: none)
@@ -35,7 +35,7 @@ struct RunResult {
   Progress last;                      // at the last equilibrium check
 };
 
-RunResult run_to_equilibrium(Engine& engine, const RunOptions& options);
+RunResult run_to_equilibrium(Engine& engine, const RunSettings& options);
 
 // One line: "steps 12000  t 1.2e-3 s  P 1.0e5 Pa  phi 0.6371  ... 8.1e5 steps/s".
 std::string format_progress(const Progress& p);

@@ -26,7 +26,7 @@ struct TriaxialRow;
 
 // A snapshot of the running test: the State exactly as the MD has it at the end of one step
 // (contacts with their history and sliding flags written back, velocities, cell, control, time),
-// handed to TriaxialOptions::on_snapshot. The run goes on unperturbed.
+// handed to TriaxialSettings::on_snapshot. The run goes on unperturbed.
 struct TriaxialSnapshot {
   bool reversal = false;    // taken at a load reversal (else a point along the path)
   int index = 0;            // 1, 2, ...: the reversal number, or the path snapshot number
@@ -38,13 +38,13 @@ struct TriaxialSnapshot {
   Mat3 viscous_stress = Mat3::Zero();
 };
 
-// The test's start (TriaxialOptions::on_start): lateral stress P, inertial time T, axial strain
+// The test's start (TriaxialSettings::on_start): lateral stress P, inertial time T, axial strain
 // rate, lateral Voigt modulus M and wave crossing time tau (see the header's lateral control).
 struct TriaxialStart {
   double pressure = 0, inertial_time = 0, rate = 0, lateral_modulus = 0, wave_crossing = 0;
 };
 
-// Where the running test is (TriaxialOptions::on_progress, every progress_seconds).
+// Where the running test is (TriaxialSettings::on_progress, every progress_seconds).
 struct TriaxialProgress {
   double eps_a = 0, q_over_p = 0, eps_v = 0;
   double steps_per_second = 0;
@@ -56,7 +56,7 @@ struct TriaxialProgress {
 std::string format_triaxial_start(const TriaxialStart& s);
 std::string format_triaxial_progress(const TriaxialProgress& p);
 
-struct TriaxialOptions {
+struct TriaxialSettings {
   double inertia = 1e-3;            // I = eps_dot_1 sqrt(m / (a P))
   double strain_max = 0.05;         // axial strain where the test ends
   std::vector<double> reverse_at;   // axial strains where the loading direction flips
@@ -124,7 +124,7 @@ struct TriaxialResult {
 double voigt_axis_modulus(const State& s, int a);
 
 // Runs the test on `state` in place (state.contacts holds the final contacts on return).
-TriaxialResult run_triaxial(State& state, const TriaxialOptions& options, Settings settings = {});
+TriaxialResult run_triaxial(State& state, const TriaxialSettings& options, Settings settings = {});
 
 // A snapshot brought to rest for the static solver (moduli, static paths), which needs grains in
 // equilibrium: a copy of `snapshot` run with axis 1 frozen (zero strain rate) and axes 2 and 3

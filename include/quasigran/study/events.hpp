@@ -15,11 +15,11 @@
 
 namespace qg::study::events {
 
-// An MD compression's report (md::RunOptions::on_progress), stage "compress" or "prepare".
+// An MD compression's report (md::RunSettings::on_progress), stage "compress" or "prepare".
 nlohmann::json md_progress(const std::string& stage, const md::Progress& p);
 md::Progress md_progress_of(const nlohmann::json& e);
 
-// A preparation stage starting (md::PrepareOptions::on_stage): stage "prepare", event "stage".
+// A preparation stage starting (md::PrepareSettings::on_stage): stage "prepare", event "stage".
 nlohmann::json prepare_stage(const md::PrepareStage& s);
 md::PrepareStage prepare_stage_of(const nlohmann::json& e);
 
@@ -37,7 +37,7 @@ statics::PathProgress path_progress_of(const nlohmann::json& e);
 void emit(const Hooks& hooks, const nlohmann::json& event);
 // Sends a triaxial test's start and progress reports to hooks.on_progress as events (and its
 // stop flag to the test), for every job that runs one.
-void forward_triaxial(md::TriaxialOptions& test, const Hooks& hooks);
+void forward_triaxial(md::TriaxialSettings& test, const Hooks& hooks);
 // Whether hooks.stop is set and raised.
 bool stop_raised(const Hooks& hooks);
 

@@ -2,7 +2,7 @@
 // The MD commands as library jobs: what `quasigran gas|compress|prepare|triax` runs, and what the
 // Python module's functions of the same names call. Each job takes an <Name>Options whose fields
 // are the command's long options (--strain-max -> strain_max), with the defaults of the solver's
-// own settings (md::Settings, md::PrepareOptions, md::TriaxialOptions: the one place defaults
+// own settings (md::Settings, md::PrepareSettings, md::TriaxialSettings: the one place defaults
 // live), writes OUT and its companions exactly as the command does (an `.unfinished` state when a
 // budget runs out or the run is stopped), reports progress and polls the stop flag through Hooks,
 // and returns what the command prints: the JSON summary (its --json output / .json file) and its
@@ -82,11 +82,11 @@ CompressJobResult run_compress(State state, const CompressOptions& o, const Hook
 
 // prepare: protocol A or C and the pressure ladder (md::prepare), for each seed.
 struct PrepareOptions {
-  std::string protocol = std::string(1, md::PrepareOptions{}.protocol);
-  std::size_t grains = md::PrepareOptions{}.grains;
-  std::string seeds = std::to_string(md::PrepareOptions{}.seed);  // "3", "1-5" or "1,4,7"
-  std::vector<double> pressures = md::PrepareOptions{}.pressures;
-  long max_steps = md::PrepareOptions{}.max_steps;
+  std::string protocol = std::string(1, md::PrepareSettings{}.protocol);
+  std::size_t grains = md::PrepareSettings{}.grains;
+  std::string seeds = std::to_string(md::PrepareSettings{}.seed);  // "3", "1-5" or "1,4,7"
+  std::vector<double> pressures = md::PrepareSettings{}.pressures;
+  long max_steps = md::PrepareSettings{}.max_steps;
   std::string size_distribution;  // protocol A's gas; "" = equal spheres of 1 mm
   std::string out;                // the directory, required
 };
@@ -100,19 +100,19 @@ PrepareJobResult run_prepare(const PrepareOptions& o, const Hooks& hooks = {});
 
 // triax: the MD triaxial test (md::run_triaxial) with its snapshots.
 struct TriaxOptions {
-  double inertia = md::TriaxialOptions{}.inertia;
-  double strain_max = md::TriaxialOptions{}.strain_max;
+  double inertia = md::TriaxialSettings{}.inertia;
+  double strain_max = md::TriaxialSettings{}.strain_max;
   std::vector<double> reverse_at;
-  double pressure = md::TriaxialOptions{}.pressure;  // 0: the state's mean stress
+  double pressure = md::TriaxialSettings{}.pressure;  // 0: the state's mean stress
   std::optional<double> zeta, mu;                    // unset: the state's
   bool ncc = md::Settings{}.ncc;
-  double record_strain = md::TriaxialOptions{}.record_strain;
-  double control_bandwidth = md::TriaxialOptions{}.control_bandwidth;
-  long max_steps = md::TriaxialOptions{}.max_steps;
+  double record_strain = md::TriaxialSettings{}.record_strain;
+  double control_bandwidth = md::TriaxialSettings{}.control_bandwidth;
+  long max_steps = md::TriaxialSettings{}.max_steps;
   std::string out = "triax.csv";  // the summary goes to OUT's stem + .summary.json
   std::string state_out;          // "": the final state is not written
   std::string state_at_reversal;  // PREFIX of the reversal snapshots
-  double save_states_every = md::TriaxialOptions{}.snapshot_every;
+  double save_states_every = md::TriaxialSettings{}.snapshot_every;
   std::vector<double> save_states_at;
   std::string save_states_prefix;
   long relax_saved_states = 0;    // > 0: also write relaxed copies of the snapshots (max MD steps)

@@ -30,13 +30,13 @@ struct TriaxStudySettings {
   double mu = 0.3;                   // friction during the tests
   double strain_max = 0.05;
   std::vector<double> reverse_at;
-  double control_bandwidth = md::TriaxialOptions{}.control_bandwidth;
+  double control_bandwidth = md::TriaxialSettings{}.control_bandwidth;
   // Prepared states: where they go, their grains and sizes, the ladder, the step budget.
   std::string states = "results/states";
-  std::size_t grains = md::PrepareOptions{}.grains;
+  std::size_t grains = md::PrepareSettings{}.grains;
   SizeDistribution sizes = SizeDistribution::monodisperse(1e-3);
-  std::vector<double> ladder = md::PrepareOptions{}.pressures;
-  long prepare_max_steps = md::PrepareOptions{}.max_steps;
+  std::vector<double> ladder = md::PrepareSettings{}.pressures;
+  long prepare_max_steps = md::PrepareSettings{}.max_steps;
   std::string out = "results/study";
   bool plot_rescaled = false;
   std::optional<double> plot_strain_max;  // unset: strain_max
