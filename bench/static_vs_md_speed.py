@@ -5,11 +5,16 @@ inertia numbers, from one equilibrium state, along the same triaxial path up to 
 Error of a run: the largest relative deviation of its axial strain from the reference at the
 check loads q/P = q_max/4, q_max/2, 3 q_max/4, q_max, where the reference is the static solver
 with the finest increment (its own convergence is reported: the next-finest run's error).
-Cost: CPU seconds of the whole process (/usr/bin/time: user + system), one thread
-(OMP_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1), so that a shared machine inflates neither much.
+Cost: CPU seconds of each run, in this process (time.process_time() around the module's call,
+which reads the state, runs and writes the files, as the CLI did), one thread
+(OMP_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1, set before the module loads), so that a shared
+machine inflates neither much.
 
-    bench/static_vs_md_speed.py STATE --out DIR [--q-max 0.8] [--dq 0.4,0.2,...] [--inertia 1e-3,...]
-                                [--figure docs/figures/speed_vs_error_NAME.png]
+    bench/static_vs_md_speed.py STATE --out DIR [--q-max 0.8] [--dq 0.4,0.2,...]
+        [--inertia 1e-3,...] [--figure docs/figures/speed_vs_error_NAME.png] [--module DIR]
+
+The module is build/python's (or --module DIR: a copy of it, which keeps a long study safe from
+rebuilds, or another build's, to compare two).
 
 Writes DIR/runs/*, DIR/speed_vs_error.csv, DIR/speed_vs_error.png, prints a Markdown table.
 Runs whose CSV already exists are not rerun (delete DIR/runs to redo them).
@@ -19,29 +24,43 @@ import csv
 import json
 import math
 import os
-import subprocess
 import sys
+import time
 
+os.environ["OMP_NUM_THREADS"] = "1"  # before the module (and its OpenMP runtime) loads
+os.environ["OPENBLAS_NUM_THREADS"] = "1"
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-QG = os.path.join(ROOT, "build", "bin", "quasigran")
+qg = None  # the module, imported by main() from --module
 
 
-def timed(cmd, log):
-    """Runs cmd with one thread; returns its CPU seconds (user + system)."""
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-    tfile = log + ".time"
-    full = ["/usr/bin/time", "-f", "%U %S %e", "-o", tfile] + cmd
+def load_module(directory):
+    global qg
+    sys.path.insert(0, directory)
+    import quasigran
+    qg = quasigran
+
+
+def timed(call, log):
+    """Runs call() (a module function) and returns its CPU seconds (time.process_time()), wall
+    seconds and the result's exit status (the CLI's); LOG gets the progress reports, one JSON
+    object a line, and LOG.time "CPU WALL STATUS"."""
     with open(log, "w") as f:
-        rc = subprocess.call(full, stdout=f, stderr=subprocess.STDOUT, env=env)
-    u, s, e = (float(x) for x in open(tfile).read().split()[-3:])
-    with open(tfile, "w") as f:
-        f.write(f"{u} {s} {e} {rc}\n")
-    return u + s, e, rc
+        def progress(event):
+            f.write(json.dumps(event) + "\n")
+        c0, w0 = time.process_time(), time.perf_counter()
+        rc = call(progress).exit_status
+        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    with open(log + ".time", "w") as f:
+        f.write(f"{cpu} {wall} {rc}\n")
+    return cpu, wall, rc
 
 
 def read_time(log):
-    u, s, e, rc = open(log + ".time").read().split()
-    return float(u) + float(s), float(e), int(rc)
+    """CPU seconds, wall seconds, exit status: "CPU WALL STATUS" (or "USER SYSTEM WALL STATUS",
+    the files of the version that timed the CLI with /usr/bin/time)."""
+    f = open(log + ".time").read().split()
+    cpu = float(f[0]) + float(f[1]) if len(f) == 4 else float(f[0])
+    return cpu, float(f[-2]), int(f[-1])
 
 
 def read_curve(path):
@@ -90,7 +109,6 @@ def agreement_report(static, md, q_max):
 
 
 def main():
-    global QG
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("state")
     ap.add_argument("--out", required=True)
@@ -99,9 +117,13 @@ def main():
     ap.add_argument("--inertia", default="1e-3,3e-4,1e-4,3e-5,1e-5")
     ap.add_argument("--zeta", type=float, default=0.7)
     ap.add_argument("--figure", help="also write the figure here (docs/figures/speed_vs_error_NAME.png)")
-    ap.add_argument("--quasigran", default=QG, help="the binary (a copy keeps a long study safe from rebuilds)")
+    ap.add_argument("--module", default=os.path.join(ROOT, "build", "python"),
+                    help="directory holding the Python package quasigran/ (default: build/python)")
+    ap.add_argument("--quasigran", help=argparse.SUPPRESS)  # the CLI binary of the version that shelled out
     args = ap.parse_args()
-    QG = args.quasigran
+    if args.quasigran:
+        ap.error("--quasigran: the runs are the Python module's now; give --module DIR (a copy of build/python)")
+    load_module(args.module)
     runs = os.path.join(args.out, "runs")
     os.makedirs(runs, exist_ok=True)
     dqs = sorted((float(x) for x in args.dq.split(",")), reverse=True)
@@ -117,7 +139,9 @@ def main():
             os.remove(out)  # an interrupted run is not a result
         if not os.path.exists(out):
             print(f"static dq {dq:g} ...", file=sys.stderr, flush=True)
-            timed([QG, "static", args.state, "--q-max", f"{args.q_max:g}", "--dq", f"{dq:g}", "--out", out], log)
+            # the numbers as the CLI read them from "%g" words, so that the runs are the same
+            timed(lambda progress: qg.static_path(args.state, q_max=float(f"{args.q_max:g}"), dq=float(f"{dq:g}"),
+                                                  out=out, progress=progress), log)
         cpu, wall, rc = read_time(log)
         summ = json.load(open(out[:-4] + ".json"))
         results.append({"method": "static", "param": dq, "cpu": cpu, "wall": wall, "rc": rc,
@@ -130,8 +154,10 @@ def main():
         log = out + ".log"
         if not os.path.exists(out):
             print(f"MD NCC I {I:g} ...", file=sys.stderr, flush=True)
-            timed([QG, "triax", args.state, "--ncc", "--inertia", f"{I:g}", "--zeta", f"{args.zeta:g}",
-                   "--strain-max", f"{1.3 * e_top:.6g}", "--record-strain", f"{e_top / 400:.4g}", "--out", out], log)
+            timed(lambda progress: qg.triax(args.state, ncc=True, inertia=float(f"{I:g}"), zeta=float(f"{args.zeta:g}"),
+                                            strain_max=float(f"{1.3 * e_top:.6g}"),
+                                            record_strain=float(f"{e_top / 400:.4g}"), out=out, progress=progress),
+                  log)
         cpu, wall, rc = read_time(log)
         summ = json.load(open(out[:-4] + ".summary.json"))
         results.append({"method": "md_ncc", "param": I, "cpu": cpu, "wall": wall, "rc": rc,
@@ -197,8 +223,7 @@ def main():
     # Issue 5's agreement criteria, static reference against the lowest-I MD run, up to q_max.
     md = results[-1]
     agreement = agreement_report(ref, md["curve"], args.q_max)
-    moduli = json.loads(subprocess.check_output([QG, "moduli", args.state, "--json", "--diagonal"],
-                                                env=dict(os.environ, OMP_NUM_THREADS="1")))
+    moduli = qg.moduli(args.state, diagonal=True).to_dict()
     e_m = moduli["exact"]["E_m"]
     slope = md["detail"]["initial_tangent_modulus"]
     agreement.update({"md_inertia": md["param"], "E_m": e_m, "md_initial_slope": slope,

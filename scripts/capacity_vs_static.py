@@ -1,23 +1,26 @@
 #!/usr/bin/python3
 """Table and figure: rigid-limit capacity against the static solver's end of regime I vs kappa.
 
-Usage: scripts/capacity_vs_static.py DIR [QUASIGRAN]
+Usage: PYTHONPATH=build/python scripts/capacity_vs_static.py DIR [QUASIGRAN]
 DIR holds NAME.static.json / NAME.static.csv (quasigran static) and NAME.capacity.json
 (quasigran capacity --json), as scripts/capacity_vs_static.sh writes them. kappa and P come from
-`quasigran info STATE --json` (STATE: data/states/NAME.state or DIR/NAME.state).
+the Python module's `info(STATE)` (`quasigran info STATE --json`; STATE: data/states/NAME.state or
+DIR/NAME.state). QUASIGRAN, the CLI that capacity_vs_static.sh names, is not used.
 Prints a markdown table, writes DIR/capacity_vs_static.png and DIR/table.md.
 """
 import csv
 import glob
 import json
 import os
-import subprocess
 import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+sys.path.append(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "python"))  # after PYTHONPATH
+import quasigran as qg  # noqa: E402
 
 
 def state_path(d, name):
@@ -29,15 +32,13 @@ def state_path(d, name):
 
 def main():
     d = sys.argv[1]
-    qg = sys.argv[2] if len(sys.argv) > 2 else "build/bin/quasigran"
     rows = []
     for sj in sorted(glob.glob(os.path.join(d, "*.static.json"))):
         name = os.path.basename(sj)[: -len(".static.json")]
         st = json.load(open(sj))
         cj = os.path.join(d, name + ".capacity.json")
         cap = json.load(open(cj)) if os.path.exists(cj) and os.path.getsize(cj) else {}
-        info = json.loads(subprocess.run([qg, "info", state_path(d, name), "--json"], check=True,
-                                         capture_output=True, text=True).stdout)
+        info = qg.info(state_path(d, name)).to_dict()
         path = list(csv.DictReader(open(os.path.join(d, name + ".static.csv"))))
         last = path[-1]
         rows.append(dict(name=name, P=info["pressure"], kappa=info["kappa"], z_star=info["coordination"]["z_star"],

@@ -4,10 +4,11 @@ triaxial path"). One command:
 
     scripts/indeterminacy_path.py [--states DIR] [--out DIR] [--samples A-1-100000,C-1-100000]
 
-For each sample: `quasigran triax` (I = 1e-4, zeta 0.7, to eps_a = 0.0201) saving its states at
-the strains of --save-at, then `quasigran indeterminacy STATE --json` on the initial state and on
-every saved one, with the state's own sliding flags (sliding contacts counted as constraints: one
-force unknown each). Writes OUT/indeterminacy_path.csv and OUT/indeterminacy_path.png (h/DOF and
+For each sample, with the Python module (build/python): `triax` (I = 1e-4, zeta 0.7, to
+eps_a = 0.0201; `quasigran triax`) saving its states at the strains of --save-at, then
+`indeterminacy(STATE)` (`quasigran indeterminacy STATE --json`, kept as SAVED.indet.json) on the
+initial state and on every saved one, with the state's own sliding flags (sliding contacts
+counted as constraints: one force unknown each). Writes OUT/indeterminacy_path.csv and OUT/indeterminacy_path.png (h/DOF and
 q/P against eps_a). Finished steps are kept (delete OUT/SAMPLE to redo one). Single-threaded:
 OMP_NUM_THREADS=1 unless set. Wall time at N = 4000 on one core: ~13 min of MD and ~10 to 20 min
 of SuiteSparseQR per sample."""
@@ -15,15 +16,17 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # before the module (and its OpenMP runtime) loads
+sys.path.append(os.path.join(ROOT, "build", "python"))  # after PYTHONPATH
+import quasigran as qg  # noqa: E402
+
 SAVE_AT = "1e-5,3e-5,1e-4,2e-4,5e-4,1e-3,2e-3,3e-3,5e-3,7e-3,1e-2,1.5e-2,2e-2"
 
 ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-ap.add_argument("--quasigran", default=os.path.join(ROOT, "build", "bin", "quasigran"))
 ap.add_argument("--states", default="/work/main/results/states-4000", help="directory of the prepared states")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "indeterminacy-path"))
 ap.add_argument("--samples", default="A-1-100000,C-1-100000")
@@ -37,12 +40,11 @@ ap.add_argument("--stop-after", type=float, default=0,
                      "taken coarse to fine (ends first, then bisecting), alternating between the samples")
 args = ap.parse_args()
 T0 = time.time()
-os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
-def run(cmd, **kw):
-    print("+", " ".join(cmd), file=sys.stderr, flush=True)
-    subprocess.run(cmd, check=True, **kw)
+def numbers(text):
+    """A comma-separated option as the CLI reads it."""
+    return [float(x) for x in text.split(",")]
 
 
 def read_csv(path):
@@ -70,9 +72,11 @@ def indeterminacy(state, out_json):
     if not os.path.exists(out_json):
         if args.plot_only or (args.stop_after > 0 and time.time() - T0 > args.stop_after):
             return None
+        print(f"+ indeterminacy {state}", file=sys.stderr, flush=True)
         tmp = out_json + ".tmp"
         with open(tmp, "w") as f:
-            run([args.quasigran, "indeterminacy", state, "--json"], stdout=f)
+            json.dump(qg.indeterminacy(state).to_dict(), f, indent=2)
+            f.write("\n")
         os.replace(tmp, out_json)
     return json.load(open(out_json))
 
@@ -84,9 +88,10 @@ for sample in args.samples.split(","):
     state0 = os.path.join(args.states, sample + ".state")
     summary = os.path.join(d, "triax.summary.json")
     if not os.path.exists(summary) and not args.plot_only:
-        run([args.quasigran, "triax", state0, "--inertia", args.inertia, "--zeta", args.zeta,
-             "--strain-max", args.strain_max, "--out", os.path.join(d, "triax.csv"),
-             "--save-states-at", args.save_at, "--save-states-prefix", os.path.join(d, "path")])
+        print(f"+ triax {state0}", file=sys.stderr, flush=True)
+        qg.triax(state0, inertia=float(args.inertia), zeta=float(args.zeta), strain_max=float(args.strain_max),
+                 out=os.path.join(d, "triax.csv"), save_states_at=numbers(args.save_at),
+                 save_states_prefix=os.path.join(d, "path"))
     if not os.path.exists(os.path.join(d, "triax.csv")):
         continue
     first = read_csv(os.path.join(d, "triax.csv"))[0]

@@ -1,33 +1,47 @@
 #!/usr/bin/env python3
 """Limit load of the static path against the peak of MD NCC at vanishing inertia (issue 14).
 
-For each state: `quasigran static STATE --q-max Q --dq DQ` (its q/P peak and end), and
-`quasigran triax STATE --ncc --inertia I` for each I (their peak while the sample is held),
-the MD peak extrapolated linearly in I to I = 0. Writes OUT.csv and a markdown table on stdout.
+For each state, with the Python module (one thread): `static_path(STATE, q_max=Q, dq=DQ)` (its
+q/P peak and end; `quasigran static`), and `triax(STATE, ncc=True, inertia=I)` for each I (their
+peak while the sample is held; `quasigran triax`), the MD peak extrapolated linearly in I to
+I = 0. Each run writes the files the CLI writes (BASE.csv and its summary JSON); runs whose
+summary exists are not redone. Writes OUT_DIR/limit_load_vs_md.csv and a markdown table on stdout.
 
 usage: limit_load_vs_md.py OUT_DIR STATE... [--dq 0.1 --dq 0.05] [--inertia 1e-5 --inertia 3e-6]
+                           [--module DIR]
+The module: --module DIR (a directory holding the package quasigran/, e.g. a copy of another
+build's build/python, to compare two), else the one on PYTHONPATH, else build/python.
 """
-import argparse, csv, json, os, subprocess, sys, time
+import argparse, csv, json, os, sys
 
 ap = argparse.ArgumentParser()
 ap.add_argument("out")
 ap.add_argument("states", nargs="+")
-ap.add_argument("--cli", default=os.path.join(os.path.dirname(__file__), "..", "build", "bin", "quasigran"))
 ap.add_argument("--dq", type=float, action="append")
 ap.add_argument("--inertia", type=float, action="append")
 ap.add_argument("--q-max", type=float, default=3.0)
 ap.add_argument("--strain-max", type=float, default=2e-3)
+ap.add_argument("--module", help="directory holding the Python package quasigran/")
+ap.add_argument("--cli", help=argparse.SUPPRESS)  # the CLI binary of the version that shelled out
 args = ap.parse_args()
+if args.cli:
+    ap.error("--cli: the runs are the Python module's now; give --module DIR (a copy of build/python)")
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # before the module (and its OpenMP runtime) loads
+if args.module:
+    sys.path.insert(0, args.module)
+sys.path.append(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "python"))
+import quasigran as qg  # noqa: E402
 dqs = args.dq or [0.1]
 inertias = args.inertia or [1e-5, 3e-6]
 os.makedirs(args.out, exist_ok=True)
-env = dict(os.environ, OMP_NUM_THREADS="1")
 
-def run(cmd):
-    t = time.process_time()
-    r = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    c = os.times()
-    return r
+def run(call):
+    """A run of the module; an error (what the CLI reported and exited 1 with) is printed, and
+    its summary is then missing, as before."""
+    try:
+        call()
+    except qg.Error as e:
+        print(f"limit_load_vs_md: {e}", file=sys.stderr)
 
 rows = []
 for st in args.states:
@@ -36,8 +50,7 @@ for st in args.states:
     for I in inertias:
         base = os.path.join(args.out, f"{name}-md-{I:g}")
         if not os.path.exists(base + ".summary.json"):
-            run([args.cli, "triax", st, "--ncc", "--inertia", str(I), "--strain-max", str(args.strain_max),
-                 "--out", base + ".csv"])
+            run(lambda: qg.triax(st, ncc=True, inertia=I, strain_max=args.strain_max, out=base + ".csv"))
         j = json.load(open(base + ".summary.json"))
         md[I] = (j["peak_q_over_P"], j["eps_a_at_peak"], j["end_reason"], j["wall_seconds"])
     i1, i2 = sorted(inertias)[:2] if len(inertias) > 1 else (inertias[0], inertias[0])
@@ -46,7 +59,7 @@ for st in args.states:
     for dq in dqs:
         base = os.path.join(args.out, f"{name}-static-{dq:g}")
         if not os.path.exists(base + ".json"):
-            run([args.cli, "static", st, "--q-max", str(args.q_max), "--dq", str(dq), "--out", base + ".csv"])
+            run(lambda: qg.static_path(st, q_max=args.q_max, dq=dq, out=base + ".csv"))
         j = json.load(open(base + ".json"))
         row = {"state": st, "dq": dq, "static_end": j["end"], "static_peak": j["q_over_P_peak"],
                "static_cpu_s": j["cpu_seconds"], "renetworks": j.get("renetworks", 0),
