@@ -9,22 +9,10 @@
 
 #include <string>
 
+#include "error_of.hpp"
+
 using namespace qg;
-
-namespace {
-
-// The message of the Error that `f` throws ("" when it throws none).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-}  // namespace
+using qg::tests::error_of;
 
 TEST(Scene, TypedValuesListsAndSections) {
   const Scene s = Scene::parse(R"(# a comment
