@@ -947,7 +947,7 @@ Target PathRunner::next_target() const {
     // strain, so that a flat part of the curve is crossed), halved like a load step on failure.
     // Unloading (after a turning point reached this way) goes on by strain decrements, the first
     // sized by E_m at the turn: where stress increments fail on loading, they fail on unloading
-    // too (the 4000-grain C state, docs/static-solver.md).
+    // too (docs/static-solver.md, "Turning points under strain increments").
     l.axis1_fixed = true;
     const double goal =
         direction_ < 0 ? 0.0 : next_turn_ < turns_.size() ? std::min(turns_[next_turn_], set_.q_max) : set_.q_max;
@@ -1023,8 +1023,8 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
   double e_first = std::abs(out_.records.size() > 1 ? out_.records[1].eps_a - out_.records[0].eps_a : l.e1);
   // A first stress increment far short of its load step (a state whose own q/P lies just below
   // the step's grid starts with a sliver to it) counts as the full step it was asked for; else
-  // every snap would be crossed a sliver of strain at a time (1.9e-9 on a 10 kPa polydisperse C
-  // state: 1859 relaxations for q/P 0.12 -> 0.20).
+  // every snap would be crossed a sliver of strain at a time (docs/static-solver.md, "The sliver
+  // first increment").
   if (!strain_control_ && out_.records.size() > 1) {
     const double asked = nominal_ / std::pow(2.0, out_.records[1].halvings);
     const double made = std::abs(out_.records[1].q_over_P - out_.records[0].q_over_P);

@@ -57,8 +57,8 @@ struct PathSettings {
   double tolerance = 1e-9;       // Newton: max scaled residual (force / a^2 P, torque / a^3 P, stress / P)
   // Accepted when Newton and the continuation stall (no descent at a kink of the Coulomb
   // projection: a contact exactly at |ft| = mu fn flipping between sticking and sliding): still
-  // 100x below SPEC's 1e-4. At 1e-7 the 4000-grain C path stopped at q/P 0.053 on a residual of
-  // 1.04e-7 (docs/static-solver.md).
+  // 100x below SPEC's 1e-4; a tighter value stops weakly coordinated paths early
+  // (docs/static-solver.md, "Soft modes and pseudo-transient continuation").
   double stall_tolerance = 1e-6;
   int max_iterations = 25;
   // Pseudo-transient continuation when Newton's line search stalls (incremental.cpp): initial
@@ -88,8 +88,8 @@ struct PathSettings {
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
   // GMRES's relative tolerance where the Newton residual is below 1e-3 is 1e-4; with
   // adaptive_forcing, loosened where less is enough to land below a tenth of `tolerance`
-  // (incremental.cpp, tangent_step). Off: 5-12% fewer GMRES iterations on A states, but on
-  // C-1-100000 a different snap sequence and a limit load 0.0046 lower (docs/static-solver.md).
+  // (incremental.cpp, tangent_step). Off by default: it saves GMRES iterations on A states but
+  // changes the snap sequence and limit load of a C path (docs/static-solver.md, "Where the CPU goes").
   bool adaptive_forcing = false;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)

@@ -54,7 +54,8 @@ struct TangentSolverSettings {
   int restart = 100;
   int max_iterations = 400;
   // Refresh the factor when GMRES needed more than max(refactor_after, 2 x its count with the
-  // factor fresh) iterations. One factorization costs ~50-100 preconditioned iterations.
+  // factor fresh) iterations. A factorization costs as much as many preconditioned iterations
+  // (docs/static-solver.md, "Why this is fast").
   int refactor_after = 30;
 };
 
