@@ -38,6 +38,19 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(tomlplusplus 3 REQUIRED)   # scenes (src/io/scene.cpp)
 find_package(benchmark QUIET)
+# hypre (libhypre-dev, built with OpenMPI): the static path's optional AMG preconditioner
+# (src/statics/amg.cpp); without it PathSettings::amg is refused.
+find_path(HYPRE_INCLUDE_DIR NAMES HYPRE_parcsr_ls.h PATH_SUFFIXES hypre)
+find_library(HYPRE_LIBRARY NAMES HYPRE)
+find_package(MPI QUIET COMPONENTS C)
+if(HYPRE_INCLUDE_DIR AND HYPRE_LIBRARY AND MPI_C_FOUND)
+  set(QG_HAVE_HYPRE ON)
+  add_library(QG::HYPRE INTERFACE IMPORTED)
+  target_include_directories(QG::HYPRE INTERFACE ${HYPRE_INCLUDE_DIR})
+  target_link_libraries(QG::HYPRE INTERFACE ${HYPRE_LIBRARY} MPI::MPI_C)
+else()
+  message(STATUS "hypre or MPI not found: the AMG preconditioner is not built")
+endif()
 
 set(QG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 # GCC 12 with -march=native warns falsely (-Wmaybe-uninitialized, GCC bug 105593) inside its
@@ -69,6 +82,11 @@ target_compile_options(quasigran_lib PRIVATE ${QG_WARNINGS})
 target_link_libraries(quasigran_lib PUBLIC Eigen3::Eigen SuiteSparse::SPQR SuiteSparse::UMFPACK
                       PkgConfig::IPOPT OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
 target_link_libraries(quasigran_lib PRIVATE tomlplusplus::tomlplusplus)
+if(QG_HAVE_HYPRE)  # only src/statics/amg.cpp sees hypre and MPI
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/statics/amg.cpp PROPERTIES
+      COMPILE_DEFINITIONS QG_HAVE_HYPRE INCLUDE_DIRECTORIES "${HYPRE_INCLUDE_DIR};${MPI_C_INCLUDE_DIRS}")
+  target_link_libraries(quasigran_lib PRIVATE $<LINK_ONLY:QG::HYPRE>)
+endif()
 
 file(GLOB QG_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/*.cpp ${PROJECT_SOURCE_DIR}/apps/commands/*.cpp)
 add_executable(quasigran ${QG_APP_SOURCES})
@@ -103,8 +121,14 @@ add_subdirectory(src/python)
 
 # --- benchmarks --------------------------------------------------------------
 file(GLOB QG_BENCH CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
+list(FILTER QG_BENCH EXCLUDE REGEX "/bench/amg_probe.cpp$")
 foreach(src ${QG_BENCH})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE quasigran_lib)
 endforeach()
+# AMG against the CHOLMOD preconditioner on dumped tangents (issue 15).
+if(QG_HAVE_HYPRE)
+  add_executable(amg_probe ${PROJECT_SOURCE_DIR}/bench/amg_probe.cpp)
+  target_link_libraries(amg_probe PRIVATE quasigran_lib QG::HYPRE)
+endif()

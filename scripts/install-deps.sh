@@ -4,7 +4,8 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libsuitesparse-dev coinor-libipopt-dev
           libgtest-dev libbenchmark-dev libopenblas0-pthread libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
           python3-matplotlib lammps openmpi-bin
-          pybind11-dev python3-dev python3-pytest python3-numpy)
+          pybind11-dev python3-dev python3-pytest python3-numpy
+          libhypre-dev)   # the static path's optional AMG preconditioner (PathSettings::amg)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -237,7 +237,10 @@ struct Workspace {
   double assembly_seconds = 0;
   double evaluate_seconds = 0;
   int evaluations = 0, newton_iterations = 0;
-  Workspace(const Network& net, const Eigen::VectorXd& s) : assembler(net), solver(assembler.pattern(), s) {}
+  Workspace(const Network& net, const Eigen::VectorXd& s, const PathSettings& set)
+      : assembler(net),
+        solver(assembler.pattern(), s,
+               {.preconditioner = set.amg ? Preconditioner::Amg : Preconditioner::Cholmod}, net.dofs) {}
 };
 
 // evaluate(), timed and counted in the workspace (PathResult's profile).
@@ -733,7 +736,7 @@ class IncrementSolver {
     out.active_grains = b_.net.dofs.active;
     out.contacts = static_cast<int>(b_.net.contacts.size());
     const auto ts = std::chrono::steady_clock::now();
-    ws_.emplace(b_.net, residual_scale(b_.net, a_, P_));
+    ws_.emplace(b_.net, residual_scale(b_.net, a_, P_), set_);
     out.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
   }
 
@@ -757,7 +760,7 @@ class IncrementSolver {
     ++out.renetworks;
     add_counts(*ws_, out);
     b_ = make_base(b_.state);
-    ws_.emplace(b_.net, residual_scale(b_.net, a_, P_));
+    ws_.emplace(b_.net, residual_scale(b_.net, a_, P_), set_);
     gmres_before_ = factors_before_ = 0;
   }
 

@@ -1,7 +1,8 @@
 // Newton matrices of the incremental problem on a fixed sparsity pattern, and their CHOLMOD
-// factorization (tangent.hpp).
+// factorization or AMG hierarchy (tangent.hpp).
 #include "quasigran/statics/tangent.hpp"
 
+#include "quasigran/core/types.hpp"
 #include "quasigran/statics/stiffness.hpp"
 
 #include <algorithm>
@@ -108,14 +109,20 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
   }
 }
 
-TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_scale, TangentSolverSettings settings)
-    : llt_(std::make_unique<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>>()),
-      scale_(std::move(row_scale)),
-      settings_(settings) {
-  llt_->cholmod().print = 0;  // a failed LLT is handled by the caller: no stderr line
-  llt_->analyzePattern(pattern);
+TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_scale, TangentSolverSettings settings,
+                             const DofLayout& dofs)
+    : scale_(std::move(row_scale)), settings_(settings) {
   analysis_.n = static_cast<long>(pattern.rows());
   analysis_.nonzeros = static_cast<long>(pattern.nonZeros());
+  if (settings_.preconditioner == Preconditioner::Amg) {
+    if (dofs.size() != pattern.rows()) throw Error("TangentSolver: the AMG preconditioner needs the DOF layout");
+    const double a = dofs.rotations ? scale_[dofs.translation(0)] / scale_[dofs.rotation(0)] : 1.0;
+    amg_ = std::make_unique<AmgPreconditioner>(dofs, a);
+    return;
+  }
+  llt_ = std::make_unique<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>>();
+  llt_->cholmod().print = 0;  // a failed LLT is handled by the caller: no stderr line
+  llt_->analyzePattern(pattern);
   analysis_.factor_nonzeros = llt_->cholmod().lnz;
   analysis_.flops = llt_->cholmod().fl;
   analysis_.ordering = llt_->cholmod().method[llt_->cholmod().selected].ordering;
@@ -129,9 +136,13 @@ double since(std::chrono::steady_clock::time_point t0) {
 
 bool TangentSolver::factorize(const SparseMatrix& approx) {
   const auto t0 = std::chrono::steady_clock::now();
-  llt_->factorize(approx);
+  if (amg_) {
+    factored_ = amg_->setup(approx);
+  } else {
+    llt_->factorize(approx);
+    factored_ = llt_->info() == Eigen::Success;
+  }
   factor_seconds_ += since(t0);
-  factored_ = llt_->info() == Eigen::Success;
   if (factored_) ++factorizations_;
   return factored_;
 }
@@ -144,7 +155,7 @@ LinearSolveInfo TangentSolver::gmres(const SparseMatrix& exact, const Eigen::Vec
   auto apply_a = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd { return scale_.cwiseProduct(exact * v); };
   auto apply_m = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
     const auto tp = std::chrono::steady_clock::now();
-    Eigen::VectorXd z = llt_->solve(inv.cwiseProduct(v));
+    Eigen::VectorXd z = amg_ ? amg_->apply(inv.cwiseProduct(v)) : Eigen::VectorXd(llt_->solve(inv.cwiseProduct(v)));
     precondition_seconds_ += since(tp);
     return z;
   };

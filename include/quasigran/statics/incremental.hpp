@@ -84,6 +84,9 @@ struct PathSettings {
   // (incremental.cpp, tangent_step). Off: 5-12% fewer GMRES iterations on A states, but on
   // C-1-100000 a different snap sequence and a limit load 0.0046 lower (docs/static-solver.md).
   bool adaptive_forcing = false;
+  // GMRES preconditioner: hypre BoomerAMG on the tangent's symmetric part instead of its CHOLMOD
+  // factor (tangent.hpp, amg.hpp; needs a build with hypre). Same results within the tolerances.
+  bool amg = false;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
   const std::atomic<bool>* stop_requested = nullptr;

@@ -14,10 +14,12 @@
 // identity row and column.
 //
 // TangentSolver solves exact * x = b by GMRES, right-preconditioned with a CHOLMOD supernodal
-// factor of approx. The symbolic analysis is done once per pattern; the numeric factor is kept
-// across Newton iterations and increments, and refreshed only when GMRES needs many iterations
-// (the tangent has drifted from the factored one). Equations are scaled to the Newton residual's
+// factor of approx, or with an algebraic multigrid hierarchy of approx (amg.hpp;
+// TangentSolverSettings::preconditioner). The symbolic analysis is done once per pattern; the
+// numeric factor (or the hierarchy) is kept across Newton iterations and increments, and
+// refreshed only when GMRES needs many iterations (the tangent has drifted from the factored one). Equations are scaled to the Newton residual's
 // units (force / a^2 P, torque / a^3 P, stress / P) so that the GMRES norm is the one that matters.
+#include "quasigran/statics/amg.hpp"
 #include "quasigran/statics/rigidity.hpp"
 
 #include <Eigen/CholmodSupport>
@@ -49,7 +51,13 @@ class TangentAssembler {
   std::vector<int> strain_slots_;      // (strain k, strain l), row-major 3x3 (or strains^2)
 };
 
+// The preconditioner of the GMRES solves: the CHOLMOD factor of the symmetric part, or one
+// BoomerAMG V-cycle on it (cheaper to build and to apply, slightly more GMRES iterations;
+// docs/log/2026-12-17-amg.md).
+enum class Preconditioner { Cholmod, Amg };
+
 struct TangentSolverSettings {
+  Preconditioner preconditioner = Preconditioner::Cholmod;
   double tolerance = 1e-4;       // GMRES: relative scaled residual of the linear system
   int restart = 100;
   int max_iterations = 400;
@@ -67,8 +75,12 @@ struct LinearSolveInfo {
 
 class TangentSolver {
  public:
-  TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_scale, TangentSolverSettings settings = {});
-  // Factors approx (same pattern as at construction). False when it is not positive definite.
+  // dofs: the layout of the pattern, needed by Preconditioner::Amg (which also takes the length
+  // that rotations are measured with from row_scale: a = translation scale / rotation scale).
+  TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_scale, TangentSolverSettings settings = {},
+                const DofLayout& dofs = {});
+  // Factors approx (same pattern as at construction), or builds its AMG hierarchy. False when it
+  // is not positive definite (CHOLMOD) or the hierarchy fails.
   bool factorize(const SparseMatrix& approx);
   bool has_factor() const { return factored_; }
   // Solves exact x = b; refactors from approx when the stale factor makes GMRES slow or fail.
@@ -77,10 +89,10 @@ class TangentSolver {
                         Eigen::VectorXd& x, double tolerance = 0);
   int factorizations() const { return factorizations_; }
   int gmres_iterations() const { return gmres_iterations_; }
-  double factor_seconds() const { return factor_seconds_; }
+  double factor_seconds() const { return factor_seconds_; }  // factorizations or AMG setups
   double gmres_seconds() const { return gmres_seconds_; }
-  double precondition_seconds() const { return precondition_seconds_; }  // CHOLMOD solves inside GMRES
-  // CHOLMOD's symbolic analysis of the pattern, for diagnostics.
+  double precondition_seconds() const { return precondition_seconds_; }  // CHOLMOD solves / V-cycles in GMRES
+  // CHOLMOD's symbolic analysis of the pattern, for diagnostics (zeros with the AMG preconditioner).
   struct Analysis {
     long n = 0, nonzeros = 0;      // order and non-zeros of the pattern
     double factor_nonzeros = 0;    // nnz(L)
@@ -92,7 +104,8 @@ class TangentSolver {
  private:
   LinearSolveInfo gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x, double tolerance);
 
-  std::unique_ptr<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>> llt_;
+  std::unique_ptr<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>> llt_;  // Preconditioner::Cholmod
+  std::unique_ptr<AmgPreconditioner> amg_;                                         // Preconditioner::Amg
   Eigen::VectorXd scale_;        // row scaling D
   TangentSolverSettings settings_;
   bool factored_ = false;
