@@ -130,5 +130,5 @@ endforeach()
 # AMG against the CHOLMOD preconditioner on dumped tangents (issue 15).
 if(QG_HAVE_HYPRE)
   add_executable(amg_probe ${PROJECT_SOURCE_DIR}/bench/amg_probe.cpp)
-  target_link_libraries(amg_probe PRIVATE quasigran_lib QG::HYPRE)
+  target_link_libraries(amg_probe PRIVATE quasigran_lib)
 endif()

@@ -6,20 +6,19 @@
 //   fresh   CHOLMOD supernodal factor of this symmetric part (factor CPU reported apart),
 //   stale   CHOLMOD factor of the symmetric part the path last factored (what the path used),
 //   amg-old the same, set up on the symmetric part the path last factored (a hierarchy kept as
-//           long as the factor is),
-//   amg...  hypre BoomerAMG, one V-cycle per application, set up on this symmetric part; the
-//           three strain unknowns are eliminated exactly around it (bordering: Schur complement
-//           of the AMG-preconditioned grain block, three AMG applications per setup).
+//           long as the factor is).
+//   amg     qg::statics::AmgPreconditioner (amg.hpp: hypre BoomerAMG, one V-cycle per
+//           application, the strain unknowns eliminated around it), set up on this symmetric part,
 // Prints one line per system and variant: setup CPU s, iterations, apply CPU ms, total CPU s.
-// Usage: amg_probe FILE... (OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1)
-// Options (before the files): --variants fresh,stale,amg-u,amg-n  --scaling a|diag  --theta 0.5
+// The dumps come from a build with bench/amg_dump.patch applied (a debugging patch, not part of
+// the library: it reads QG_DUMP_DIR and QG_DUMP_EVERY and writes every n-th solve's system):
+//   git apply bench/amg_dump.patch && cmake --build build --target static_profile
+//   QG_DUMP_DIR=dumps QG_DUMP_EVERY=3 build/bin/static_profile STATE 0.8 0.1; git apply -R bench/amg_dump.patch
+// Usage: amg_probe [options] FILE... (OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1)
+// Options (before the files): --variants fresh,stale,amg,amg-old; AmgSettings' --theta, --pmax,
+// --agg, --coarsen, --interp.
+#include "quasigran/statics/amg.hpp"
 #include "quasigran/statics/tangent.hpp"
-
-#define OMPI_SKIP_MPICXX 1  // MPI's C API only
-#define MPICH_SKIP_MPICXX 1
-#include <HYPRE.h>
-#include <HYPRE_parcsr_ls.h>
-#include <mpi.h>
 
 #include <Eigen/Dense>
 #include <cstdio>
@@ -87,135 +86,6 @@ Dump load(const char* path) {
   return d;
 }
 
-struct Settings {
-  std::string scaling = "a";   // rotations as a*theta ("a") or symmetric diagonal scaling ("diag")
-  double theta = 0.5;          // strong threshold
-  int pmax = 4, agg_levels = 1, coarsen = 10, interp = 6, relax = -1;
-};
-
-// BoomerAMG on the grain block of a symmetric part (grains interleaved: 6 unknowns per grain),
-// with the strain unknowns eliminated around it.
-class AmgPreconditioner {
- public:
-  AmgPreconditioner(const SpMat& approx, int grains, double a, bool nodal, const Settings& s) : g_(grains) {
-    const int ng = 6 * g_;
-    n_ = static_cast<int>(approx.rows());
-    ns_ = n_ - ng;
-    perm_.resize(ng);  // perm_[old] = new
-    for (int gi = 0; gi < g_; ++gi)
-      for (int k = 0; k < 3; ++k) {
-        perm_[3 * gi + k] = 6 * gi + k;
-        perm_[3 * g_ + 3 * gi + k] = 6 * gi + 3 + k;
-      }
-    t_.resize(ng);
-    for (int i = 0; i < ng; ++i) {
-      if (s.scaling == "diag") t_[i] = 1.0 / std::sqrt(approx.coeff(i, i));
-      else t_[i] = i < 3 * g_ ? 1.0 : 1.0 / a;
-    }
-    // The permuted, scaled grain block as CSR rows (approx is symmetric: its columns are rows).
-    std::vector<std::vector<std::pair<int, double>>> rows(ng);
-    B_ = Eigen::MatrixXd::Zero(ng, ns_);
-    S_ = Eigen::MatrixXd::Zero(ns_, ns_);
-    for (int col = 0; col < n_; ++col)
-      for (SpMat::InnerIterator it(approx, col); it; ++it) {
-        const int r = static_cast<int>(it.row());
-        if (r < ng && col < ng) rows[perm_[r]].emplace_back(perm_[col], t_[r] * t_[col] * it.value());
-        else if (r < ng) B_(r, col - ng) = it.value();
-        else if (col >= ng) S_(r - ng, col - ng) = it.value();
-      }
-    HYPRE_IJMatrixCreate(MPI_COMM_SELF, 0, ng - 1, 0, ng - 1, &ij_);
-    HYPRE_IJMatrixSetObjectType(ij_, HYPRE_PARCSR);
-    std::vector<HYPRE_Int> sizes(ng);
-    for (int i = 0; i < ng; ++i) sizes[i] = static_cast<HYPRE_Int>(rows[i].size());
-    HYPRE_IJMatrixSetRowSizes(ij_, sizes.data());
-    HYPRE_IJMatrixInitialize(ij_);
-    for (int i = 0; i < ng; ++i) {
-      std::vector<HYPRE_BigInt> cols;
-      std::vector<double> vals;
-      for (auto& [c, v] : rows[i]) {
-        cols.push_back(c);
-        vals.push_back(v);
-      }
-      HYPRE_Int nc = static_cast<HYPRE_Int>(cols.size());
-      HYPRE_BigInt row = i;
-      HYPRE_IJMatrixSetValues(ij_, 1, &nc, &row, cols.data(), vals.data());
-    }
-    HYPRE_IJMatrixAssemble(ij_);
-    HYPRE_IJMatrixGetObject(ij_, reinterpret_cast<void**>(&par_));
-    for (HYPRE_IJVector* v : {&bv_, &xv_}) {
-      HYPRE_IJVectorCreate(MPI_COMM_SELF, 0, ng - 1, v);
-      HYPRE_IJVectorSetObjectType(*v, HYPRE_PARCSR);
-      HYPRE_IJVectorInitialize(*v);
-      HYPRE_IJVectorAssemble(*v);
-    }
-    HYPRE_IJVectorGetObject(bv_, reinterpret_cast<void**>(&pb_));
-    HYPRE_IJVectorGetObject(xv_, reinterpret_cast<void**>(&px_));
-    idx_.resize(ng);
-    for (int i = 0; i < ng; ++i) idx_[i] = i;
-    HYPRE_BoomerAMGCreate(&amg_);
-    HYPRE_BoomerAMGSetPrintLevel(amg_, 0);
-    HYPRE_BoomerAMGSetMaxIter(amg_, 1);
-    HYPRE_BoomerAMGSetTol(amg_, 0.0);
-    HYPRE_BoomerAMGSetCoarsenType(amg_, s.coarsen);
-    HYPRE_BoomerAMGSetInterpType(amg_, s.interp);
-    HYPRE_BoomerAMGSetPMaxElmts(amg_, s.pmax);
-    HYPRE_BoomerAMGSetStrongThreshold(amg_, s.theta);
-    HYPRE_BoomerAMGSetAggNumLevels(amg_, s.agg_levels);
-    if (s.relax >= 0) HYPRE_BoomerAMGSetRelaxType(amg_, s.relax);
-    HYPRE_BoomerAMGSetNumFunctions(amg_, 6);
-    if (nodal) HYPRE_BoomerAMGSetNodal(amg_, 4);
-    HYPRE_BoomerAMGSetup(amg_, par_, pb_, px_);
-    // Bordering: Z = K^-1 B, Schur S - B^T Z.
-    Z_.resize(ng, ns_);
-    for (int k = 0; k < ns_; ++k) Z_.col(k) = grain_apply(B_.col(k));
-    schur_ = (S_ - B_.transpose() * Z_).partialPivLu();
-  }
-  ~AmgPreconditioner() {
-    HYPRE_BoomerAMGDestroy(amg_);
-    HYPRE_IJMatrixDestroy(ij_);
-    HYPRE_IJVectorDestroy(bv_);
-    HYPRE_IJVectorDestroy(xv_);
-  }
-  AmgPreconditioner(const AmgPreconditioner&) = delete;
-  AmgPreconditioner& operator=(const AmgPreconditioner&) = delete;
-
-  // ~ K^-1 r for the grain block (original ordering and units).
-  Eigen::VectorXd grain_apply(const Eigen::VectorXd& r) {
-    const int ng = 6 * g_;
-    std::vector<double> rb(ng), xb(ng, 0.0);
-    for (int i = 0; i < ng; ++i) rb[perm_[i]] = t_[i] * r[i];
-    HYPRE_IJVectorSetValues(bv_, ng, idx_.data(), rb.data());
-    HYPRE_IJVectorSetValues(xv_, ng, idx_.data(), xb.data());
-    HYPRE_BoomerAMGSolve(amg_, par_, pb_, px_);
-    HYPRE_IJVectorGetValues(xv_, ng, idx_.data(), xb.data());
-    Eigen::VectorXd x(ng);
-    for (int i = 0; i < ng; ++i) x[i] = t_[i] * xb[perm_[i]];
-    return x;
-  }
-  Eigen::VectorXd apply(const Eigen::VectorXd& r) {
-    const int ng = 6 * g_;
-    Eigen::VectorXd x(n_);
-    const Eigen::VectorXd y1 = grain_apply(r.head(ng));
-    const Eigen::VectorXd y2 = schur_.solve(r.tail(ns_) - B_.transpose() * y1);
-    x.head(ng) = y1 - Z_ * y2;
-    x.tail(ns_) = y2;
-    return x;
-  }
-
- private:
-  int g_, n_ = 0, ns_ = 0;
-  std::vector<int> perm_;
-  std::vector<double> t_;
-  std::vector<HYPRE_BigInt> idx_;
-  Eigen::MatrixXd B_, S_, Z_;
-  Eigen::PartialPivLU<Eigen::MatrixXd> schur_;
-  HYPRE_IJMatrix ij_{};
-  HYPRE_ParCSRMatrix par_{};
-  HYPRE_IJVector bv_{}, xv_{};
-  HYPRE_ParVector pb_{}, px_{};
-  HYPRE_Solver amg_{};
-};
-
 struct Outcome {
   double setup = 0, solve = 0;
   int iterations = 0;
@@ -253,59 +123,68 @@ void print(const char* file, const char* name, const Dump& d, const Outcome& o) 
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
-  HYPRE_Init();
-  Settings s;
-  std::string variants = "fresh,stale,amg-u,amg-n";
+  qg::statics::AmgSettings s;
+  std::string variants = "fresh,stale,amg,amg-old";
   int first = 1;
   for (; first < argc && std::string(argv[first]).rfind("--", 0) == 0; first += 2) {
     const std::string k = argv[first], v = first + 1 < argc ? argv[first + 1] : "";
     if (k == "--variants") variants = v;
-    else if (k == "--scaling") s.scaling = v;
-    else if (k == "--theta") s.theta = std::atof(v.c_str());
-    else if (k == "--pmax") s.pmax = std::atoi(v.c_str());
-    else if (k == "--agg") s.agg_levels = std::atoi(v.c_str());
-    else if (k == "--coarsen") s.coarsen = std::atoi(v.c_str());
-    else if (k == "--interp") s.interp = std::atoi(v.c_str());
-    else if (k == "--relax") s.relax = std::atoi(v.c_str());
+    else if (k == "--theta") s.strong_threshold = std::atof(v.c_str());
+    else if (k == "--pmax") s.p_max = std::atoi(v.c_str());
+    else if (k == "--agg") s.aggressive_levels = std::atoi(v.c_str());
+    else if (k == "--coarsen") s.coarsen_type = std::atoi(v.c_str());
+    else if (k == "--interp") s.interp_type = std::atoi(v.c_str());
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 1;
     }
   }
-  auto has = [&](const char* v) { return ("," + variants + ",").find(std::string(",") + v + ",") != std::string::npos; };
-  for (int f = first; f < argc; ++f) {
-    const Dump d = load(argv[f]);
-    const long n = d.b.size();
-    // DOF layout (incremental.cpp): 3 g translations, 3 g rotations, then the strains (3).
-    const int grains = static_cast<int>((n - 3) / 6);
-    const double a = d.scale[0] / d.scale[3 * grains];  // (1/a^2 P) / (1/a^3 P)
-    using LLT = Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower>;
-    if (has("fresh") || has("stale")) {
-      LLT llt;
-      llt.cholmod().print = 0;
-      llt.analyzePattern(d.approx);
-      if (has("fresh")) {
+  auto has = [&](const char* v) {
+    return ("," + variants + ",").find(std::string(",") + v + ",") != std::string::npos;
+  };
+  try {
+    // MPI's start (first AMG use), untimed.
+    if (has("amg") || has("amg-old")) qg::statics::AmgPreconditioner start(qg::statics::DofLayout{1, true, 0}, 1.0);
+    for (int f = first; f < argc; ++f) {
+      const Dump d = load(argv[f]);
+      const long n = d.b.size();
+      // DOF layout (incremental.cpp): 3 g translations, 3 g rotations, then the strains (3).
+      const int grains = static_cast<int>((n - 3) / 6);
+      const double a = d.scale[0] / d.scale[3 * grains];  // (1/a^2 P) / (1/a^3 P)
+      using LLT = Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower>;
+      if (has("fresh") || has("stale")) {
+        LLT llt;
+        llt.cholmod().print = 0;
+        llt.analyzePattern(d.approx);
+        auto cholmod = [&](const Eigen::VectorXd& v) { return Eigen::VectorXd(llt.solve(v)); };
+        if (has("fresh")) {
+          const double t0 = cpu_now();
+          llt.factorize(d.approx);
+          const double setup = cpu_now() - t0;
+          print(argv[f], "fresh", d, run_gmres(d, cholmod, setup));
+        }
+        if (has("stale")) {
+          llt.factorize(d.factored);
+          print(argv[f], "stale", d, run_gmres(d, cholmod, 0));
+        }
+      }
+      qg::statics::DofLayout dofs;  // incremental.cpp's layout: 3 g translations, 3 g rotations, 3 strains
+      dofs.active = grains;
+      dofs.rotations = true;
+      dofs.strains = static_cast<int>(n - 6 * grains);
+      for (const char* v : {"amg", "amg-old"}) {
+        if (!has(v)) continue;
         const double t0 = cpu_now();
-        llt.factorize(d.approx);
+        qg::statics::AmgPreconditioner amg(dofs, a, s);
+        if (!amg.setup(std::string(v) == "amg-old" ? d.factored : d.approx))
+          throw std::runtime_error("AMG setup failed");
         const double setup = cpu_now() - t0;
-        print(argv[f], "fresh", d, run_gmres(d, [&](const Eigen::VectorXd& v) { return Eigen::VectorXd(llt.solve(v)); }, setup));
-      }
-      if (has("stale")) {
-        llt.factorize(d.factored);
-        print(argv[f], "stale", d, run_gmres(d, [&](const Eigen::VectorXd& v) { return Eigen::VectorXd(llt.solve(v)); }, 0));
+        print(argv[f], v, d, run_gmres(d, [&](const Eigen::VectorXd& r) { return amg.apply(r); }, setup));
       }
     }
-    for (const char* v : {"amg-u", "amg-n", "amg-old"}) {
-      if (!has(v)) continue;
-      const double t0 = cpu_now();
-      // amg-old: the hierarchy of the symmetric part the path last factored (reused as the factor is).
-      AmgPreconditioner amg(std::string(v) == "amg-old" ? d.factored : d.approx, grains, a, std::string(v) == "amg-n", s);
-      const double setup = cpu_now() - t0;
-      print(argv[f], v, d, run_gmres(d, [&](const Eigen::VectorXd& r) { return amg.apply(r); }, setup));
-    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "amg_probe: %s\n", e.what());
+    return 1;
   }
-  HYPRE_Finalize();
-  MPI_Finalize();
   return 0;
 }

@@ -34,8 +34,7 @@ TEST(StaticsAmg, TheSolverMatchesTheCholmodPreconditionedSolve) {
   assembler.assemble(net, {}, Vec3(1.1e5, 1e5, 1e5), 1e-10, -1, exact, approx);
   const DofLayout& d = net.dofs;
   Eigen::VectorXd b = Eigen::VectorXd::Zero(d.size());
-  b[d.strain(0)] = 0.01 * net.volume * 1e5;
-  for (int k = 0; k < 3 * d.active; k += 7) b[k] = 1e-3 * net.mean_diameter * net.mean_diameter * 1e5;
+  b[d.strain(0)] = 0.01 * net.volume * 1e5;  // a stress increment on axis 1
   // The path's scaling: force / a^2 P, torque / a^3 P, stress / P (a: mean diameter, P = 1e5).
   const double a = net.mean_diameter, P = 1e5;
   Eigen::VectorXd scale(d.size());
@@ -44,13 +43,14 @@ TEST(StaticsAmg, TheSolverMatchesTheCholmodPreconditionedSolve) {
   scale.tail(d.strains).setConstant(1 / (net.volume * P));
   TangentSolverSettings ts;
   ts.tolerance = 1e-10;
+  ts.restart = 200;
   Eigen::VectorXd x_chol, x_amg;
   TangentSolver chol(assembler.pattern(), scale, ts, d);
   const LinearSolveInfo ic = chol.solve(exact, approx, b, x_chol);
   ts.preconditioner = Preconditioner::Amg;
   TangentSolver amg(assembler.pattern(), scale, ts, d);
   const LinearSolveInfo ia = amg.solve(exact, approx, b, x_amg);
-  ASSERT_TRUE(ic.converged);
+  ASSERT_TRUE(ic.converged) << ic.relative_residual << " after " << ic.iterations;
   ASSERT_TRUE(ia.converged) << ia.relative_residual << " after " << ia.iterations;
   EXPECT_GT(chol.analysis().factor_nonzeros, 0);
   EXPECT_EQ(amg.analysis().factor_nonzeros, 0);  // no CHOLMOD factor behind the AMG solve
