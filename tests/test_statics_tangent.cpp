@@ -132,7 +132,10 @@ TEST(StaticsTangent, FixedPatternAssemblyEqualsTheSparseProductAssembly) {
       }
 }
 
-TEST(StaticsTangent, TheSolverMatchesADirectSolveOfTheConsistentTangent) {
+namespace {
+
+// GMRES with the given preconditioner against a dense LU of the consistent tangent.
+void check_against_direct_solve(Preconditioner preconditioner) {
   const Network net = mixed_network();
   const TangentAssembler assembler(net);
   SparseMatrix exact, approx;
@@ -145,17 +148,32 @@ TEST(StaticsTangent, TheSolverMatchesADirectSolveOfTheConsistentTangent) {
   ts.tolerance = 1e-10;
   ts.max_iterations = 400;
   ts.restart = 200;
-  TangentSolver solver(assembler.pattern(), scale, ts);
+  ts.preconditioner = preconditioner;
+  TangentSolver solver(assembler.pattern(), scale, ts, d);
   Eigen::VectorXd x;
   const LinearSolveInfo info = solver.solve(exact, approx, b, x);
   ASSERT_TRUE(info.converged) << info.relative_residual;
   EXPECT_TRUE(info.refactored);
-  EXPECT_EQ(solver.factorizations(), 1);
+  EXPECT_EQ(solver.factorizations(), 1);  // one factor, or one AMG hierarchy
+  // CHOLMOD's analysis exists only behind the CHOLMOD preconditioner.
+  EXPECT_EQ(solver.analysis().factor_nonzeros > 0, preconditioner == Preconditioner::Cholmod);
   EXPECT_LT((exact * x - b).norm() / b.norm(), 1e-9);
   // The strain response against a dense LU of the same matrix (the grain block's null modes aside).
   const Eigen::VectorXd xd = Eigen::MatrixXd(exact).partialPivLu().solve(b);
   EXPECT_NEAR(x[d.strain(0)], xd[d.strain(0)], 1e-7 * std::abs(xd[d.strain(0)]));
   EXPECT_NEAR(x[d.strain(1)], xd[d.strain(1)], 1e-7 * std::abs(xd[d.strain(0)]));
+}
+
+}  // namespace
+
+TEST(StaticsTangent, TheSolverMatchesADirectSolveOfTheConsistentTangent) {
+  check_against_direct_solve(Preconditioner::Cholmod);
+}
+
+// The same with one BoomerAMG V-cycle as the preconditioner (amg.hpp), sliding contacts included.
+TEST(StaticsTangent, TheAmgPreconditionedSolverMatchesADirectSolve) {
+  if (!amg_available()) GTEST_SKIP() << "built without hypre";
+  check_against_direct_solve(Preconditioner::Amg);
 }
 
 // On A-1-100000 with friction, status changes and a predictor, Newton with the consistent
