@@ -17,8 +17,9 @@
 // factor of approx, or with an algebraic multigrid hierarchy of approx (amg.hpp;
 // TangentSolverSettings::preconditioner). The symbolic analysis is done once per pattern; the
 // numeric factor (or the hierarchy) is kept across Newton iterations and increments, and
-// refreshed only when GMRES needs many iterations (the tangent has drifted from the factored one). Equations are scaled to the Newton residual's
-// units (force / a^2 P, torque / a^3 P, stress / P) so that the GMRES norm is the one that matters.
+// refreshed only when GMRES needs many iterations (the tangent has drifted from the factored
+// one). Equations are scaled to the Newton residual's units (force / a^2 P, torque / a^3 P,
+// stress / P) so that the GMRES norm is the one that matters.
 #include "quasigran/statics/amg.hpp"
 #include "quasigran/statics/rigidity.hpp"
 
