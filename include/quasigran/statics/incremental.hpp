@@ -91,6 +91,9 @@ struct PathSettings {
   // (incremental.cpp, tangent_step). Off by default: it saves GMRES iterations on A states but
   // changes the snap sequence and limit load of a C path (docs/static-solver.md, "Where the CPU goes").
   bool adaptive_forcing = false;
+  // GMRES preconditioner: hypre BoomerAMG on the tangent's symmetric part instead of its CHOLMOD
+  // factor (tangent.hpp, amg.hpp; needs a build with hypre). Same results within the tolerances.
+  bool amg = false;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   bool certify_failure = true;   // Ipopt capacity at a failure (FailureCertificate)
   const std::atomic<bool>* stop_requested = nullptr;
