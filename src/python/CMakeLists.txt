@@ -61,7 +61,10 @@ if(QG_PYTHON_TEST_EXECUTABLE)
            COMMAND ${QG_PYTHON_TEST_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   set_tests_properties(python.pytest PROPERTIES ENVIRONMENT
-      "PYTHONPATH=${CMAKE_BINARY_DIR}/python;OMP_NUM_THREADS=1;QG_CLI=$<TARGET_FILE:quasigran>;QG_DATA_DIR=${PROJECT_SOURCE_DIR}/data")
+      "PYTHONPATH=${CMAKE_BINARY_DIR}/python;OMP_NUM_THREADS=1;OPENBLAS_NUM_THREADS=1;QG_CLI=$<TARGET_FILE:quasigran>;QG_DATA_DIR=${PROJECT_SOURCE_DIR}/data")
+  # (OPENBLAS_NUM_THREADS: CHOLMOD and SPQR call BLAS; threaded OpenBLAS, which hypre links,
+  # would sum in a different order from one run to the next, and the CLI-versus-Python
+  # comparisons are bit for bit.)
   # A Python scene that imports the module, run by `quasigran run` (which starts python3 from
   # PATH: the test interpreter's directory goes first).
   get_filename_component(qg_test_python_dir ${QG_PYTHON_TEST_EXECUTABLE} DIRECTORY)
