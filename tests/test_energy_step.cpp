@@ -96,43 +96,11 @@ TEST(EnergyStep, AxialStrainIncrementIsAnEquilibriumOnThePath) {
   set.certify_failure = false;
   set.progress_seconds = 0;
   const PathResult path = StaticPath(set).run(st.s);
-  ASSERT_EQ(path.records.size(), 2u) << path.reason;
+  ASSERT_EQ(path.records.size(), 2u) << path.info.message;
   const double q_path = path.records[1].q_over_P, q0 = path.records[0].q_over_P;
   EXPECT_GT(q_min, q0 + 0.5 * (q_path - q0));
   EXPECT_NEAR(q_min, q_path, 0.02 * (q_path - q0));
 }
 
-// Snap-throughs crossed by the energy minimizer instead of MD (the MD test's set-up in
-// test_statics_path.cpp), MD taking the crossings it fails: past where the path without
-// crossing stops, every accepted increment passes the independent check.
-TEST(EnergyStep, SnapThroughsAreCrossedAndEveryIncrementVerified) {
-  const State s = read_state(std::string(QG_DATA_DIR) + "/states/C-1-10000.state");
-  PathSettings set;
-  set.control = PathControl::Strain;
-  set.deps = 2e-5;
-  set.q_max = 10;
-  set.max_increments = 8;
-  set.max_halvings = 2;
-  set.relax_after_halvings = 2;
-  set.certify_failure = false;
-  set.progress_seconds = 0;
-  set.relax_steps = 0;
-  const PathResult off = StaticPath(set).run(s);
-  ASSERT_EQ(off.end, PathEnd::NoEquilibrium) << off.reason;
-
-  set.relax_steps = 400000;
-  set.crossing = SnapCrossing::EnergyMinimization;
-  const PathResult on = StaticPath(set).run(s);
-  EXPECT_EQ(on.end, PathEnd::MaxIncrements) << on.reason;
-  EXPECT_GT(on.relaxations + on.renetworks, 0);
-  EXPECT_GT(on.energy_crossings, 0);  // crossings the minimizer failed went to MD (energy_failures)
-  EXPECT_EQ(on.relax_md_steps > 0, on.relaxations > 0);
-  EXPECT_GT(on.records.size(), off.records.size());
-  EXPECT_GT(on.records.back().q_over_P, off.q_end);
-  for (std::size_t k = 1; k < on.records.size(); ++k) {
-    const IncrementRecord& x = on.records[k];
-    EXPECT_LT(x.residual, 1e-6) << "increment " << k;
-    EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
-    EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
-  }
-}
+// The path's snap crossings by this step: StaticsPath.SnapThroughsAreCrossedByTheEnergyMinimizer...
+// (test_statics_path.cpp).

@@ -137,9 +137,8 @@ TEST(SolverInfo, StaticPath) {
   set.dq = 0.1;
   set.q_max = 0.2;
   const PathResult r = StaticPath(set).run(s);
-  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
   EXPECT_TRUE(r.info.ok());
-  EXPECT_EQ(r.info.message, r.reason);
   EXPECT_EQ(r.info.iterations, 2);
   EXPECT_EQ(r.info.seconds, r.seconds);
   EXPECT_EQ(to_json(r, set)["status"], "success");

@@ -27,8 +27,8 @@ TEST(StaticsAmg, ThePathGivesTheSameIncrementsAsWithTheCholmodFactor) {
   const PathResult ref = StaticPath(set).run(s);
   set.amg = true;
   const PathResult r = StaticPath(set).run(s);
-  ASSERT_EQ(ref.end, PathEnd::ReachedQmax) << ref.reason;
-  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  ASSERT_EQ(ref.end, PathEnd::ReachedQmax) << ref.info.message;
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
   ASSERT_EQ(r.records.size(), ref.records.size());
   EXPECT_GT(r.gmres_iterations, 0);
   for (std::size_t k = 1; k < r.records.size(); ++k) {

@@ -43,7 +43,7 @@ TEST(StaticsPath, FccFailsAtTheClosedFormLoadWithTwoThirdsOfContactsSliding) {
     set.dq = 0.25;
     set.strain_takeover = false;  // the stress-controlled end itself (the takeover: next test)
     const PathResult r = run_path(s, set);
-    EXPECT_EQ(r.end, PathEnd::NoEquilibrium) << r.reason;
+    EXPECT_EQ(r.end, PathEnd::NoEquilibrium) << r.info.message;
     EXPECT_NEAR(r.q_end, fcc_failure(kMu), (h > 1e-6 * kA ? 3e-3 : 3e-4) * fcc_failure(kMu)) << "h/a " << h / kA;
     const IncrementRecord& last = r.records.back();
     EXPECT_EQ(last.n_sliding, 128);  // 4 of the 6 contacts per grain, 32 grains
@@ -87,7 +87,7 @@ TEST(StaticsPath, StressControlEndsAtTheLimitLoadThroughStrainIncrements) {
   set.q_max = 3;
   set.dq = 0.25;
   const PathResult r = run_path(s, set);
-  EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.reason;
+  EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.info.message;
   EXPECT_GT(r.takeover_q, 2.0);
   EXPECT_LT(r.takeover_q, fcc_failure(kMu));
   EXPECT_NEAR(r.q_peak, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
@@ -117,7 +117,7 @@ TEST(StaticsPath, ReloadingPastATurningPointEndsAtTheLimitLoad) {
   const double turn = 2.6;
   set.unload_at = {turn};
   const PathResult r = run_path(s, set);
-  EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.reason;
+  EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.info.message;
   EXPECT_NEAR(r.takeover_q, 2.5, 1e-9);  // on the reloading: 2.5 -> 2.75 (past 2.714) fails at once
   EXPECT_NEAR(r.q_peak, fcc_failure(kMu), 3e-3 * fcc_failure(kMu));
   ASSERT_EQ(r.turns.size(), 1u);
@@ -149,7 +149,7 @@ TEST(StaticsPath, StrainIncrementsCarryThePathToATurningPointAndUnloadIt) {
   const PathResult r = run_path(s, set);
   // Near this network's peak the path is sensitive to round-off (the thread count of the linear
   // algebra): it ends at the limit load or a failed strain increment there, above the turn.
-  EXPECT_TRUE(r.end == PathEnd::LimitLoad || r.end == PathEnd::NoEquilibrium) << r.reason;
+  EXPECT_TRUE(r.end == PathEnd::LimitLoad || r.end == PathEnd::NoEquilibrium) << r.info.message;
   ASSERT_GT(r.takeover_q, 0.0);
   EXPECT_LT(r.takeover_q, turn);  // the turn is reached by strain increments
   ASSERT_EQ(r.turns.size(), 1u);
@@ -184,7 +184,7 @@ TEST(StaticsPath, StrainControlPassesThePeakAndOpensContacts) {
   set.q_max = 10;  // never reached
   set.max_increments = 12;
   const PathResult r = run_path(s, set);
-  EXPECT_EQ(r.end, PathEnd::MaxIncrements) << r.reason;
+  EXPECT_EQ(r.end, PathEnd::MaxIncrements) << r.info.message;
   ASSERT_EQ(r.records.size(), 13u);
   const IncrementRecord& last = r.records.back();
   EXPECT_EQ(last.n_open, 64);
@@ -211,7 +211,7 @@ TEST(StaticsPath, UnloadingRetracesWithoutFrictionOnly) {
     set.unload_at = {0.5};
     set.q_max = 0.6;
     const PathResult r = run_path(s, set);
-    EXPECT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+    EXPECT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
     // 0 -> 0.5 (5 increments) -> 0 (5) -> 0.6 (6).
     ASSERT_EQ(r.records.size(), 17u);
     EXPECT_NEAR(r.records[10].q_over_P, 0, 1e-8);  // Newton tolerance 1e-9 on each stress
@@ -254,7 +254,7 @@ TEST(StaticsPath, OverlapsOutsideTheNetworkAreReportedAsNewContacts) {
   set.dq = 0.1;
   set.q_max = 0.5;
   const PathResult r = run_path(s, set);
-  EXPECT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  EXPECT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
   EXPECT_EQ(r.records.front().n_new_contacts, 0);
   const IncrementRecord& last = r.records.back();
   ASSERT_GT(last.eps_a * nearest, 2 * gap);  // the gap has closed by the end
@@ -288,7 +288,7 @@ TEST(StaticsPath, InitialSlopeOfAPackingEqualsItsYoungModulus) {
   set.q_max = 0.01;
   set.dq = 0.005;
   const PathResult r = run_path(s, set);
-  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
   ASSERT_EQ(r.records.size(), 3u);
   const double P = r.pressure;
   const double slope = (r.records[1].q_over_P - r.records[0].q_over_P) * P / r.records[1].eps_a;
@@ -314,7 +314,7 @@ TEST(StaticsPath, ProgressIsReportedThroughTheCallbackOnly) {
   testing::internal::CaptureStderr();
   const PathResult r = run_path(s, set);
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
-  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
   ASSERT_EQ(reports.size(), r.records.size() - 1);
   for (std::size_t k = 0; k < reports.size(); ++k) {
     const PathProgress& p = reports[k];
@@ -341,7 +341,7 @@ TEST(StaticsPath, MechanismStopsThePathWithAReason) {
   const PathResult r = run_path(s, set);
   EXPECT_TRUE(r.end == PathEnd::Singular || r.end == PathEnd::NoEquilibrium) << to_string(r.end);
   EXPECT_EQ(r.records.size(), 1u);
-  EXPECT_FALSE(r.reason.empty());
+  EXPECT_FALSE(r.info.message.empty());
 }
 
 TEST(StaticsPath, NonEquilibriumInputIsRefusedWithTheResidual) {
@@ -355,37 +355,57 @@ TEST(StaticsPath, NonEquilibriumInputIsRefusedWithTheResidual) {
   }
 }
 
-// Where a strain increment finds no equilibrium after the allowed halvings (the 500-grain C state
-// at 10 kPa, strain increments of 2e-5 halved at most twice), the path without MD relaxation
-// stops ("no equilibrium"); with it, grains that carry nothing leave the network, snaps are
-// crossed by MD relaxation at fixed strain, and every accepted increment still passes the
-// independent check at the Newton tolerance.
-TEST(StaticsPath, SnapThroughsAreCrossedByRelaxationAndEveryIncrementVerified) {
-  const State s = read_state(std::string(QG_DATA_DIR) + "/states/C-1-10000.state");
+// The snap-through set-up: the 500-grain C state at 10 kPa, strain increments of 2e-5 halved at
+// most twice, where the path without crossing stops ("no equilibrium").
+struct SnapCase {
+  State s = read_state(std::string(QG_DATA_DIR) + "/states/C-1-10000.state");
   PathSettings set;
-  set.control = PathControl::Strain;
-  set.deps = 2e-5;
-  set.q_max = 10;
-  set.max_increments = 8;
-  set.max_halvings = 2;
-  set.relax_after_halvings = 2;
-  set.certify_failure = false;
-  set.progress_seconds = 0;
-  set.relax_steps = 0;
-  const PathResult off = run_path(s, set);
-  ASSERT_EQ(off.end, PathEnd::NoEquilibrium) << off.reason;
-
-  set.relax_steps = 400000;
-  const PathResult on = run_path(s, set);
-  EXPECT_EQ(on.end, PathEnd::MaxIncrements) << on.reason;
-  EXPECT_GT(on.relaxations + on.renetworks, 0);
-  EXPECT_GT(on.records.size(), off.records.size());
-  EXPECT_GT(on.records.back().q_over_P, off.q_end);
-  for (std::size_t k = 1; k < on.records.size(); ++k) {
-    const IncrementRecord& x = on.records[k];
-    EXPECT_LT(x.residual, 1e-6) << "increment " << k;
-    EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
-    EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
-    EXPECT_GT(x.eps_a, on.records[k - 1].eps_a) << "increment " << k;
+  PathResult off;
+  SnapCase() {
+    set.control = PathControl::Strain;
+    set.deps = 2e-5;
+    set.q_max = 10;
+    set.max_increments = 8;
+    set.max_halvings = 2;
+    set.relax_after_halvings = 2;
+    set.certify_failure = false;
+    set.progress_seconds = 0;
+    set.relax_steps = 0;
+    off = run_path(s, set);
+    set.relax_steps = 400000;
   }
+  // With crossing on: past where the path without it stopped, every accepted increment passes
+  // the independent check at the Newton tolerance, with eps_a rising.
+  void expect_crossed(const PathResult& on) const {
+    EXPECT_EQ(on.end, PathEnd::MaxIncrements) << on.info.message;
+    EXPECT_GT(on.relaxations + on.renetworks, 0);
+    EXPECT_GT(on.records.size(), off.records.size());
+    EXPECT_GT(on.records.back().q_over_P, off.q_end);
+    for (std::size_t k = 1; k < on.records.size(); ++k) {
+      const IncrementRecord& x = on.records[k];
+      EXPECT_LT(x.residual, 1e-6) << "increment " << k;
+      EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
+      EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
+      EXPECT_GT(x.eps_a, on.records[k - 1].eps_a) << "increment " << k;
+    }
+  }
+};
+
+// Grains that carry nothing leave the network and snaps are crossed by MD relaxation at fixed
+// strain.
+TEST(StaticsPath, SnapThroughsAreCrossedByRelaxationAndEveryIncrementVerified) {
+  const SnapCase c;
+  ASSERT_EQ(c.off.end, PathEnd::NoEquilibrium) << c.off.info.message;
+  c.expect_crossed(run_path(c.s, c.set));
+}
+
+// The same crossings by Ipopt's energy minimizer (energy_step.hpp), MD taking those it fails.
+TEST(StaticsPath, SnapThroughsAreCrossedByTheEnergyMinimizerAndEveryIncrementVerified) {
+  SnapCase c;
+  ASSERT_EQ(c.off.end, PathEnd::NoEquilibrium) << c.off.info.message;
+  c.set.crossing = SnapCrossing::EnergyMinimization;
+  const PathResult on = run_path(c.s, c.set);
+  EXPECT_GT(on.energy_crossings, 0);
+  EXPECT_EQ(on.relax_md_steps > 0, on.relaxations > 0);
+  c.expect_crossed(on);
 }

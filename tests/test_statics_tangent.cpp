@@ -185,7 +185,7 @@ TEST(StaticsTangent, NewtonConvergesFastOnAPackingWithOneFactorization) {
   set.q_max = 0.2;
   set.dq = 0.05;
   const PathResult r = StaticPath(set).run(s);
-  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.reason;
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
   ASSERT_EQ(r.records.size(), 5u);
   int total = 0;
   for (std::size_t k = 1; k < r.records.size(); ++k) {
@@ -217,7 +217,7 @@ TEST(StaticsTangent, ContinuationConvergesWhereNewtonStallsOnASoftMode) {
   set.certify_failure = false;
   set.relax_steps = 0;  // the Newton solver alone (MD relaxation would cross the stall instead)
   const PathResult r = StaticPath(set).run(s);
-  EXPECT_EQ(r.end, PathEnd::MaxIncrements) << r.reason;
+  EXPECT_EQ(r.end, PathEnd::MaxIncrements) << r.info.message;
   ASSERT_EQ(r.records.size(), 63u);
   for (const auto& x : r.records) EXPECT_LT(x.residual, 1e-4);
   EXPECT_GT(r.records.back().q_over_P, 0.93);
@@ -226,7 +226,7 @@ TEST(StaticsTangent, ContinuationConvergesWhereNewtonStallsOnASoftMode) {
 
   set.continuation_iterations = 0;  // Newton alone, same halvings: stops where it did before (57)
   const PathResult n = StaticPath(set).run(s);
-  EXPECT_EQ(n.end, PathEnd::NoEquilibrium) << n.reason;
+  EXPECT_EQ(n.end, PathEnd::NoEquilibrium) << n.info.message;
   EXPECT_EQ(n.continuation_iterations, 0);
   EXPECT_GE(n.records.size(), 50u);
   EXPECT_LE(n.records.size(), 60u);

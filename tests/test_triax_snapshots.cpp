@@ -127,7 +127,7 @@ TEST(TriaxSnapshots, RoundTripAndRelaxedCopy) {
 
   const State before = back;
   const md::RelaxResult relaxed = md::relax_at_fixed_axial_strain(back, r.pressure, 200000);
-  ASSERT_TRUE(relaxed.converged) << "force " << relaxed.report.force << " torque " << relaxed.report.torque;
+  ASSERT_TRUE(relaxed.info.ok()) << "force " << relaxed.report.force << " torque " << relaxed.report.torque;
   expect_same_state(before, back);
   EXPECT_EQ(relaxed.state.cell.L[0], back.cell.L[0]);  // axial strain frozen
   EXPECT_NO_THROW(statics::require_equilibrium(relaxed.state));

@@ -88,7 +88,7 @@ void print_static(const study::StaticPathJobResult& job) {
                 "%.6f): %s\n", r.end == statics::PathEnd::LimitLoad ? r.q_peak : r.q_end,
                 r.capacity.status.c_str(), r.capacity.q_over_P,
                 r.capacity.upper_bound, r.capacity.verdict.c_str());
-  std::printf("%s: %s\n", statics::to_string(r.end), r.reason.c_str());
+  std::printf("%s: %s\n", statics::to_string(r.end), r.info.message.c_str());
   if (r.takeover_q >= 0)
     std::printf("stress increments failed at q/P = %.6g; axial-strain increments continued to q/P %.6g "
                 "(peak %.6g)\n", r.takeover_q, r.q_end, r.q_peak);

@@ -52,7 +52,7 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
   nlohmann::json j;
   j["end"] = statics::to_string(r.end);
   j["status"] = to_string(r.info.status);
-  j["reason"] = r.reason;
+  j["reason"] = r.info.message;
   j["reached_q_max"] = r.end == statics::PathEnd::ReachedQmax;
   j["q_over_P_end"] = r.q_end;
   j["q_over_P_peak"] = r.q_peak;

@@ -304,7 +304,10 @@ TriaxialResult run_triaxial(State& state, const TriaxialSettings& o, Settings se
 RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps, Settings settings,
                                         double force_tol) {
   if (!(pressure > 0)) throw Error("relax: the lateral stress must be positive");
+  const auto start = std::chrono::steady_clock::now();
   RelaxResult out;
+  out.info.status = Status::BudgetExhausted;
+  long steps = 0;
   out.state = snapshot;
   State& s = out.state;
   s.control.axis[0] = {AxisMode::StrainRate, 0.0};
@@ -316,15 +319,18 @@ RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, 
     out.report = engine.equilibrium();
     const auto& r = out.report;
     if (r.force < force_tol && r.torque < force_tol && r.stress < r.stress_tol) {
-      out.converged = true;
+      out.info.status = Status::Success;
       break;
     }
-    if (out.steps >= max_steps) break;
-    const long n = std::min(kCheck, max_steps - out.steps);
+    if (steps >= max_steps) break;
+    const long n = std::min(kCheck, max_steps - steps);
     engine.run(n);
-    out.steps += n;
+    steps += n;
   }
   engine.write_back();
+  out.info.iterations = steps;
+  out.info.message = out.info.ok() ? "at rest" : "not at rest after " + std::to_string(steps) + " steps";
+  out.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

@@ -507,10 +507,10 @@ Relaxation relax_across(Base& b, double e1, double P, const PathSettings& set, d
   ms.ncc = true;
   const md::RelaxResult r = md::relax_at_fixed_axial_strain(s, P, set.relax_steps, ms, force_tol);
   Relaxation out;
-  out.converged = r.converged;
-  out.steps = r.steps;
+  out.converged = r.info.ok();
+  out.steps = r.info.iterations;
   out.report = r.report;
-  if (r.converged) rebase(b, r.state);
+  if (out.converged) rebase(b, r.state);
 
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
@@ -884,7 +884,7 @@ class PathRunner {
     for (int inc = 0; inc < set_.max_increments; ++inc) {
       if (set_.stop_requested && *set_.stop_requested) {
         out_.end = PathEnd::Stopped;
-        out_.reason = "stop requested";
+        out_.info.message = "stop requested";
         break;
       }
       const Outcome o = increment();
@@ -1038,7 +1038,7 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
   const Crossing cr = solver_->cross(e_relax, l, out_);
   if (cr.md_failed && !cr.failure.empty()) {
     out_.end = PathEnd::NoEquilibrium;
-    out_.reason = "no equilibrium of the network found from q/P = " + std::to_string(q_) + ": " + cr.failure;
+    out_.info.message = "no equilibrium of the network found from q/P = " + std::to_string(q_) + ": " + cr.failure;
     return false;
   }
   if (cr.md_failed) {
@@ -1049,7 +1049,7 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
                   "axial strain ended after %ld steps with max force %.3g a^2 P, torque %.3g a^3 P, lateral "
                   "stress error %.3g P (the network has come apart or lost its lateral support)",
                   q_, cr.steps, cr.report.force, cr.report.torque, cr.report.stress);
-    out_.reason = buf;
+    out_.info.message = buf;
     return false;
   }
   relax_md_steps = cr.steps;
@@ -1079,7 +1079,7 @@ Outcome PathRunner::advance(const Target& tg, const Loading& l, long relax_md_st
   }
   if (by_strain() ? direction_ > 0 && q_ >= set_.q_max - 1e-9 * std::max(1.0, set_.q_max) : tg.final_step) {
     out_.end = PathEnd::ReachedQmax;
-    out_.reason = "reached q-max";
+    out_.info.message = "reached q-max";
     return Outcome::End;
   }
   turn();
@@ -1114,7 +1114,7 @@ Outcome PathRunner::failed(const NewtonOutcome& nw, const Loading& l, const Targ
                   "no equilibrium of the network found from q/P = %.6g towards %.6g (increment halved %d times, "
                   "last scaled residual %.3g): the network cannot carry the load (end of regime I)",
                   q_, strain_control_ ? q_ : tg.q, halvings_, nw.trial.scaled);
-  out_.reason = buf;
+  out_.info.message = buf;
   return Outcome::End;
 }
 
@@ -1144,7 +1144,7 @@ bool PathRunner::record(const NewtonOutcome& nw, const Loading& l, long relax_md
   std::snprintf(buf, sizeof buf, "increment at q/P = %.6g failed the independent check: residual %.3g, "
                 "Coulomb excess %.3g, slip work %.3g", rec.q_over_P, rec.residual, rec.coulomb_excess,
                 rec.min_slip_work);
-  out_.reason = buf;
+  out_.info.message = buf;
   return false;
 }
 
@@ -1164,7 +1164,7 @@ bool PathRunner::limit_reached(double q_before, long relax_md_steps) {
   char buf[300];
   std::snprintf(buf, sizeof buf, "q/P stopped growing at %.6g (eps_a %.6g): the limit load of the network "
                 "(strain increments took over at q/P = %.6g)", out_.q_peak, eps_at_peak_, out_.takeover_q);
-  out_.reason = buf;
+  out_.info.message = buf;
   return true;
 }
 
@@ -1215,7 +1215,7 @@ void PathRunner::report_progress() {
 }
 
 PathResult PathRunner::finish(std::clock_t c0) {
-  if (out_.end == PathEnd::MaxIncrements) out_.reason = "increment budget exhausted";
+  if (out_.end == PathEnd::MaxIncrements) out_.info.message = "increment budget exhausted";
   const State& last = solver_->base().state;
   if (set_.certify_failure &&
       (out_.end == PathEnd::NoEquilibrium || out_.end == PathEnd::Singular || out_.end == PathEnd::LimitLoad))
@@ -1225,7 +1225,9 @@ PathResult PathRunner::finish(std::clock_t c0) {
   out_.final_state = last;
   out_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
   out_.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-  out_.info = {to_status(out_.end), out_.reason, static_cast<long>(out_.records.size()) - 1, out_.seconds};
+  out_.info.status = to_status(out_.end);
+  out_.info.iterations = static_cast<long>(out_.records.size()) - 1;
+  out_.info.seconds = out_.seconds;
   solver_->add_totals(out_);
   return std::move(out_);
 }

@@ -73,14 +73,14 @@ class SnapshotWriter {
     std::size_t rsl = 0;
     for (const auto& c : r.state.contacts) rsl += c.sliding;
     std::string rname;
-    if (r.converged) {
+    if (r.info.ok()) {
       rname = base + ".relaxed.state";
       write_state(r.state, rname);
       rname = fs::path(rname).filename().string();
     }
-    line << ',' << rname << ',' << r.steps << ',' << format_double(q) << ',' << r.state.contacts.size() << ','
+    line << ',' << rname << ',' << r.info.iterations << ',' << format_double(q) << ',' << r.state.contacts.size() << ','
          << rsl << ',' << format_double(rr.max_force) << ',' << format_double(rr.max_torque);
-    return {{"converged", r.converged}, {"steps", r.steps}, {"q_over_P", q}, {"max_force", rr.max_force}};
+    return {{"converged", r.info.ok()}, {"steps", r.info.iterations}, {"q_over_P", q}, {"max_force", rr.max_force}};
   }
 
   std::string prefix_;

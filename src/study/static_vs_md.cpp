@@ -60,7 +60,7 @@ json report_of(const StaticVsMdSettings& s, const StaticVsMdResult& r) {
   const json md_summary = r.md.summary();
   const Agreement& a = r.agreement;
   return {{"state", s.state},
-          {"static", {{"end", statics::to_string(r.path.end)}, {"reason", r.path.reason}, {"q_over_P_end", r.path.q_end},
+          {"static", {{"end", statics::to_string(r.path.end)}, {"reason", r.path.info.message}, {"q_over_P_end", r.path.q_end},
                       {"eps_a_end", last.eps_a}, {"eps_v_end", last.eps_v},
                       {"increments", r.path.records.size() - 1}, {"seconds", r.path.seconds}}},
           {"md_ncc", {{"inertia", r.md_inertia}, {"steps", r.md.info.iterations}, {"seconds", r.md.info.seconds},

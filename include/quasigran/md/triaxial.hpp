@@ -131,10 +131,11 @@ TriaxialResult run_triaxial(State& state, const TriaxialSettings& options, Setti
 // held at `pressure` by the engine's stress control, until every grain's net force and torque
 // are below `force_tol` (in a^2 P, a^3 P) and the lateral stresses within 1e-4 P of `pressure`
 // (the SPEC §3 criteria without the kinetic one), or `max_steps`. The snapshot is not touched.
+// info: Success (at rest by those criteria) or BudgetExhausted (max_steps run), its message,
+// iterations = MD steps run, seconds = wall time.
 struct RelaxResult {
   State state;
-  bool converged = false;
-  long steps = 0;
+  SolverInfo info;
   EquilibriumReport report;     // at the end
 };
 RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps,

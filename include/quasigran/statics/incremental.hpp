@@ -156,8 +156,8 @@ struct PathResult {
   std::vector<IncrementRecord> records;  // records[0]: the initial state
   std::vector<TurningPoint> turns;
   PathEnd end = PathEnd::MaxIncrements;
-  std::string reason;
-  // status = to_status(end), message = reason, iterations = accepted increments, seconds = wall time.
+  // status = to_status(end), message = why the path ended (the CLI's and JSON's `reason`),
+  // iterations = accepted increments, seconds = wall time.
   SolverInfo info;
   double q_end = 0;                      // q/P of the last accepted increment
   double q_peak = 0;                     // largest q/P along the path
