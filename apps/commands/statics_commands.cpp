@@ -135,6 +135,10 @@ Command add_static_command(CLI::App& app) {
                   "MD steps allowed to cross a snap-through (an axial-strain increment with no equilibrium "
                   "nearby) by relaxation of the network at fixed strain; 0: off, the path stops there")
       ->capture_default_str();
+  cmd->add_option("--preconditioner", o.preconditioner,
+                  "GMRES's preconditioner: cholmod (a factor of the tangent's symmetric part) or amg (hypre "
+                  "BoomerAMG; faster on large well-coordinated networks, slower on weak ones)")
+      ->capture_default_str();
   cmd->add_option("--crossing", o.crossing,
                   "how a snap-through is crossed: md (relaxation of the network) or energy (Ipopt's minimizer "
                   "of its incremental energy); either is finished by Newton")

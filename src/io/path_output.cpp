@@ -104,6 +104,7 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
                    {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings},
                    {"strain_takeover", s.strain_takeover}, {"continuation_budget", s.continuation_iterations},
                    {"relax_steps", s.relax_steps},
+                   {"preconditioner", s.amg ? "amg" : "cholmod"},
                    {"crossing", s.crossing == statics::SnapCrossing::EnergyMinimization ? "energy" : "md"}, {"relax_after_halvings", s.relax_after_halvings},
                    {"relax_zeta", s.relax_zeta}, {"limit_strain_window", s.limit_strain_window},
                    {"limit_q_tolerance", s.limit_q_tolerance}};

@@ -64,6 +64,7 @@ void bind_static_path(py::module_& m) {
       .def_readwrite("max_increments", &O::max_increments)
       .def_readwrite("relax_steps", &O::relax_steps)
       .def_readwrite("crossing", &O::crossing)
+      .def_readwrite("preconditioner", &O::preconditioner)
       .def_readwrite("out", &O::out)
       .def_readwrite("state_out", &O::state_out);
   m.def("static_path", [](const State& s, const O& o, const py::object& progress) {
