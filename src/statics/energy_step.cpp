@@ -64,7 +64,8 @@ class EnergyProblem {
 
   // Phi / (a^3 P) and its derivatives in the scaled variables x.
   double energy(const double* x) const;
-  void gradient(const double* x, double* g) const;
+  // With proximal = false, Phi's own gradient (the force balance), without the proximal term.
+  void gradient(const double* x, double* g, bool proximal = true) const;
   void hessian_pattern(std::vector<int>& rows, std::vector<int>& cols);
   void hessian_values(const double* x, double factor, double* values) const;
   ContactTerms terms(const EnergyContact& c, const double* x, bool with_hessian) const;
@@ -99,10 +100,7 @@ void EnergyProblem::set_proximal(double weight, const std::vector<double>& cente
 // Largest |dPhi/dx| without the proximal term: force / a^2 P, torque / a^3 P, stress error / P.
 double EnergyProblem::max_physical_gradient(const double* x) const {
   std::vector<double> g(n_vars_);
-  const double rho = rho_;
-  const_cast<EnergyProblem*>(this)->rho_ = 0;
-  gradient(x, g.data());
-  const_cast<EnergyProblem*>(this)->rho_ = rho;
+  gradient(x, g.data(), false);
   double m = 0;
   for (int v = 0; v < n_vars_; ++v)
     if (v / 3 != gauge_) m = std::max(m, std::abs(g[v]));
@@ -222,7 +220,7 @@ double EnergyProblem::energy(const double* x) const {
   return phi / (a_ * a_ * a_ * P_) + prox;
 }
 
-void EnergyProblem::gradient(const double* x, double* g) const {
+void EnergyProblem::gradient(const double* x, double* g, bool proximal) const {
   std::fill(g, g + n_vars_, 0.0);
   for (const EnergyContact& c : contacts_) {
     const ContactTerms t = terms(c, x, false);
@@ -232,7 +230,7 @@ void EnergyProblem::gradient(const double* x, double* g) const {
   g[strain_var_] -= P_ * volume_ * (1 - lateral_strain(x, 1));
   g[strain_var_ + 1] -= P_ * volume_ * (1 - lateral_strain(x, 0));
   const double unit = a_ * a_ * a_ * P_;
-  for (int v = 0; v < n_vars_; ++v) g[v] = g[v] * scale_[v] / unit + (rho_ > 0 ? rho_ * (x[v] - center_[v]) : 0.0);
+  for (int v = 0; v < n_vars_; ++v) g[v] = g[v] * scale_[v] / unit + (proximal && rho_ > 0 ? rho_ * (x[v] - center_[v]) : 0.0);
 }
 
 // The lower triangle of the Hessian: each (row, col) once, contacts adding into shared slots.

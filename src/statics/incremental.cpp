@@ -485,7 +485,6 @@ struct Relaxation {
   long steps = 0;             // MD steps, or Ipopt iterations (SnapCrossing::EnergyMinimization)
   double seconds = 0;
   md::EquilibriumReport report;
-  std::string failure;        // why the crossing failed (energy minimization)
 };
 
 // Crosses a local instability as MD NCC does (PathSettings::relax_steps): the axial strain
@@ -534,7 +533,6 @@ Relaxation minimize_across(Base& b, double e1, double P, double a) {
   out.steps = std::max(1L, static_cast<long>(r.info.iterations));
   out.seconds = r.info.seconds;
   if (out.converged) rebase(b, r.state);
-  else out.failure = "Ipopt's energy minimization of the increment failed (" + r.info.message + ")";
   return out;
 }
 
@@ -586,7 +584,6 @@ struct Crossing {
   bool md_failed = false;
   long steps = 0;
   md::EquilibriumReport report;  // where MD stopped, when it failed
-  std::string failure;           // why an energy minimization failed
   NewtonOutcome nw;
 };
 
@@ -610,7 +607,6 @@ Crossing cross_by_relaxation(Base& b, double e1, Loading l, const PathSettings& 
     if (!rx.converged) {
       c.md_failed = true;
       c.report = rx.report;
-      c.failure = rx.failure;
       return c;
     }
     c.nw = newton(b, l, set, a, P, Eigen::VectorXd(), ws);
@@ -1036,11 +1032,6 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
   const double e_cap = last_smooth_e1_ > 0 ? std::min(last_smooth_e1_, e_first) : e_first;
   const double e_relax = std::copysign(std::min(std::abs(l.e1), e_cap), l.e1);
   const Crossing cr = solver_->cross(e_relax, l, out_);
-  if (cr.md_failed && !cr.failure.empty()) {
-    out_.end = PathEnd::NoEquilibrium;
-    out_.info.message = "no equilibrium of the network found from q/P = " + std::to_string(q_) + ": " + cr.failure;
-    return false;
-  }
   if (cr.md_failed) {
     out_.end = PathEnd::NoEquilibrium;
     char buf[400];
