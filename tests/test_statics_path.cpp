@@ -5,6 +5,7 @@
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/path_output.hpp"
 #include "quasigran/io/state_io.hpp"
+#include "quasigran/md/triaxial.hpp"
 #include "quasigran/statics/incremental.hpp"
 #include "quasigran/statics/lattices.hpp"
 #include "quasigran/statics/moduli.hpp"
@@ -408,4 +409,46 @@ TEST(StaticsPath, SnapThroughsAreCrossedByTheEnergyMinimizerAndEveryIncrementVer
   EXPECT_GT(on.energy_crossings, 0);
   EXPECT_EQ(on.relax_md_steps > 0, on.relaxations > 0);
   c.expect_crossed(on);
+}
+
+// The largest |q/P| difference between a static path and MD NCC at the static path's strains
+// (MD's rows interpolated linearly in eps_a).
+double largest_gap_to_md(const PathResult& p, const std::vector<md::TriaxialRow>& md) {
+  double worst = 0;
+  for (const IncrementRecord& x : p.records) {
+    std::size_t k = 1;
+    while (k + 1 < md.size() && md[k].eps_a < x.eps_a) ++k;
+    const double w = (x.eps_a - md[k - 1].eps_a) / (md[k].eps_a - md[k - 1].eps_a);
+    worst = std::max(worst, std::abs(x.q_over_P - (md[k - 1].q_over_p + w * (md[k].q_over_p - md[k - 1].q_over_p))));
+  }
+  return worst;
+}
+
+// A crossing's strain goes through the strain rate (PathSettings::relax_inertia), as MD NCC
+// applies it, so the relaxed path stays near MD NCC's: applied at once, affinely, it loads the
+// contacts over one jump, they slip, the grains then move back non-affinely, and the path lands
+// lower at every crossing (on this case every increment is a crossing).
+TEST(StaticsPath, CrossedSnapsStayOnTheMdNccPath) {
+  SnapCase c;
+  State md_state = c.s;
+  md::TriaxialSettings o;
+  o.inertia = 1e-5;
+  o.strain_max = 0.9e-4;
+  o.record_strain = 1e-6;
+  o.progress_seconds = 0;
+  md::Settings ms;
+  ms.ncc = true;
+  const md::TriaxialResult md = md::run_triaxial(md_state, o, ms);
+  ASSERT_EQ(md.end, md::TriaxialEnd::StrainMax) << md.info.message;
+  c.set.max_increments = 16;
+  const PathResult gradual = run_path(c.s, c.set);
+  c.set.relax_inertia = 0;
+  const PathResult at_once = run_path(c.s, c.set);
+  ASSERT_GE(gradual.relaxations, 8);
+  ASSERT_GE(at_once.relaxations, 8);
+  ASSERT_GT(gradual.records.back().eps_a, 7e-5);
+  const double g = largest_gap_to_md(gradual, md.rows), a = largest_gap_to_md(at_once, md.rows);
+  std::printf("largest q/P gap to MD NCC (I = 1e-5): strain through the rate %.4g, at once %.4g\n", g, a);
+  EXPECT_LT(g, 5e-3);
+  EXPECT_GT(a, 2 * g);
 }

@@ -85,7 +85,7 @@ void print_static(const study::StaticPathJobResult& job) {
   const statics::PathResult& r = job.result;
   if (r.capacity.checked)
     std::printf("rigid-grain capacity of the network at q/P = %.6g (Ipopt, %s): q/P = %.6f (dual bound "
-                "%.6f): %s\n", r.end == statics::PathEnd::LimitLoad ? r.q_peak : r.q_end,
+                "%.6f): %s\n", statics::limit_end(r.end) ? r.q_peak : r.q_end,
                 r.capacity.status.c_str(), r.capacity.q_over_P,
                 r.capacity.upper_bound, r.capacity.verdict.c_str());
   std::printf("%s: %s\n", statics::to_string(r.end), r.info.message.c_str());
@@ -134,6 +134,10 @@ Command add_static_command(CLI::App& app) {
   cmd->add_option("--relax-steps", o.relax_steps,
                   "MD steps allowed to cross a snap-through (an axial-strain increment with no equilibrium "
                   "nearby) by relaxation of the network at fixed strain; 0: off, the path stops there")
+      ->capture_default_str();
+  cmd->add_option("--relax-inertia", o.relax_inertia,
+                  "inertia number at which a crossing's strain is applied before the relaxation (as MD NCC "
+                  "applies it); 0: at once, affinely")
       ->capture_default_str();
   cmd->add_option("--preconditioner", o.preconditioner,
                   "GMRES's preconditioner: cholmod (a factor of the tangent's symmetric part) or amg (hypre "

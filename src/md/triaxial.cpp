@@ -301,9 +301,34 @@ TriaxialResult run_triaxial(State& state, const TriaxialSettings& o, Settings se
   return out;
 }
 
+namespace {
+// Applies the axial strain `strain` through the strain rate at the inertia number `inertia`
+// (axis 1's rate from then on 0); returns the MD steps run, at most max_steps.
+long apply_axial_strain(Engine& engine, const State& s, double pressure, double strain, double inertia,
+                        long max_steps, long chunk) {
+  const double rate = inertia / engine.inertial_time(pressure);
+  const double L0 = s.cell.L[0];
+  long steps = 0;
+  while (steps < max_steps) {
+    const double left = std::abs(strain) - std::abs((L0 - s.cell.L[0]) / L0);
+    if (left <= 0) break;
+    const long n = std::min(chunk, max_steps - steps);
+    // The last chunk at the rate that ends on the strain (within the compounding, O(strain^2)).
+    const double r = std::min(rate, left / (static_cast<double>(n) * engine.dt()));
+    engine.set_axis(0, {AxisMode::StrainRate, std::copysign(r, strain)});
+    engine.run(n);
+    steps += n;
+    if (r < rate) break;
+  }
+  engine.set_axis(0, {AxisMode::StrainRate, 0.0});
+  return steps;
+}
+}  // namespace
+
 RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps, Settings settings,
-                                        double force_tol) {
+                                        double force_tol, double strain, double inertia) {
   if (!(pressure > 0)) throw Error("relax: the lateral stress must be positive");
+  if (strain != 0 && !(inertia > 0)) throw Error("relax: the loading's inertia number must be positive");
   const auto start = std::chrono::steady_clock::now();
   RelaxResult out;
   out.info.status = Status::BudgetExhausted;
@@ -315,6 +340,7 @@ RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, 
   settings.pressure_scale = pressure;
   Engine engine(s, settings);
   constexpr long kCheck = 50;
+  if (strain != 0) steps = apply_axial_strain(engine, s, pressure, strain, inertia, max_steps, kCheck);
   while (true) {
     out.report = engine.equilibrium();
     const auto& r = out.report;

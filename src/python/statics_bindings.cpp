@@ -63,6 +63,7 @@ void bind_static_path(py::module_& m) {
       .def_readwrite("tolerance", &O::tolerance)
       .def_readwrite("max_increments", &O::max_increments)
       .def_readwrite("relax_steps", &O::relax_steps)
+      .def_readwrite("relax_inertia", &O::relax_inertia)
       .def_readwrite("crossing", &O::crossing)
       .def_readwrite("preconditioner", &O::preconditioner)
       .def_readwrite("out", &O::out)

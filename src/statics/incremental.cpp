@@ -32,6 +32,7 @@ const char* to_string(PathEnd e) {
   switch (e) {
     case PathEnd::ReachedQmax: return "reached q-max";
     case PathEnd::LimitLoad: return "limit load";
+    case PathEnd::NetworkLost: return "network lost";
     case PathEnd::NoEquilibrium: return "no equilibrium";
     case PathEnd::Singular: return "singular tangent (mechanism)";
     case PathEnd::VerificationFailed: return "verification failed";
@@ -44,7 +45,8 @@ const char* to_string(PathEnd e) {
 Status to_status(PathEnd e) {
   switch (e) {
     case PathEnd::ReachedQmax:
-    case PathEnd::LimitLoad: return Status::Success;
+    case PathEnd::LimitLoad:
+    case PathEnd::NetworkLost: return Status::Success;
     case PathEnd::NoEquilibrium: return Status::NotConverged;
     case PathEnd::Singular: return Status::NumericalIssue;
     case PathEnd::VerificationFailed: return Status::Rejected;
@@ -487,24 +489,40 @@ struct Relaxation {
   md::EquilibriumReport report;
 };
 
+// The last accepted state with the axial strain increment e1 applied affinely, every network
+// contact loaded by the contact law over that motion (evaluate: Hertz at the new h, the
+// tangential spring by -KT du_t, the Coulomb projection). Moving the positions alone would load
+// only the normal springs: the MD engine's tangential law is incremental, so a jump of the
+// positions lets every contact slide freely over it, and the relaxation then landed below the
+// quasistatic path (docs/static-solver.md, "Robustness").
+State affinely_loaded(const Base& b, double e1, double a, double P) {
+  if (e1 == 0) return b.state;
+  Eigen::VectorXd dq = Eigen::VectorXd::Zero(b.net.dofs.size());
+  dq[b.net.dofs.strain(0)] = e1;
+  Base moved = b;
+  accept(moved, evaluate(b, dq, Loading{}, a, P));
+  return moved.state;
+}
+
 // Crosses a local instability as MD NCC does (PathSettings::relax_steps): the axial strain
-// increment e1 applied affinely to the last accepted state, then MD on the network's own contacts
-// (no contact creation; rattlers, outside the network, feel nothing) at fixed axial strain, the
-// lateral stresses held at P, until every grain is in equilibrium. The base follows on success.
-Relaxation relax_across(Base& b, double e1, double P, const PathSettings& set, double force_tol) {
+// increment e1 applied affinely to the last accepted state (affinely_loaded), then MD on the
+// network's own contacts (no contact creation; rattlers, outside the network, feel nothing) at
+// fixed axial strain, the lateral stresses held at P, until every grain is in equilibrium. The
+// base follows on success.
+Relaxation relax_across(Base& b, double e1, double P, double a, const PathSettings& set, double force_tol) {
   const auto t0 = std::chrono::steady_clock::now();
-  State s = b.state;
-  for (auto& x : s.grains.x) x[0] *= 1 - e1;
-  s.cell.L[0] *= 1 - e1;
-  for (auto& x : s.grains.x) x = s.cell.wrap(x);
+  const bool gradual = set.relax_inertia > 0;
+  State s = gradual ? b.state : affinely_loaded(b, e1, a, P);
   for (auto& v : s.grains.v) v.setZero();
   for (auto& w : s.grains.w) w.setZero();
+  const std::vector<Contact> loaded = std::move(s.contacts);
   s.contacts.clear();
-  for (const NetworkContact& c : b.net.contacts) s.contacts.push_back(b.state.contacts[c.state_index]);
+  for (const NetworkContact& c : b.net.contacts) s.contacts.push_back(loaded[c.state_index]);
   s.material.zeta = std::max(s.material.zeta, set.relax_zeta);
   md::Settings ms;
   ms.ncc = true;
-  const md::RelaxResult r = md::relax_at_fixed_axial_strain(s, P, set.relax_steps, ms, force_tol);
+  const md::RelaxResult r = md::relax_at_fixed_axial_strain(s, P, set.relax_steps, ms, force_tol,
+                                                            gradual ? e1 : 0.0, set.relax_inertia);
   Relaxation out;
   out.converged = r.info.ok();
   out.steps = r.info.iterations;
@@ -549,7 +567,7 @@ Relaxation cross_once(Base& b, double e1, double P, double a, const PathSettings
     }
     ++out.energy_failures;
   }
-  return relax_across(b, e1, P, set, force_tol);
+  return relax_across(b, e1, P, a, set, force_tol);
 }
 
 // The network of a state and its contact histories, seeded as the MD engine seeds them from a
@@ -722,8 +740,8 @@ FailureCertificate certify_failure(const State& last, double P, double q_failed,
   } else if (limit_load) {
     // Coulomb friction is not associated (sliding without normal separation): the limit load of the
     // elastic-frictional network need not reach the largest statically admissible load.
-    f.verdict = "below the rigid capacity: the limit load of the elastic-frictional network (q/P stopped "
-                "growing under strain increments) is lower than the largest admissible load";
+    f.verdict = "below the rigid capacity: the limit load of the elastic-frictional network (the peak of its "
+                "strain-controlled path) is lower than the largest admissible load";
   } else {
     f.verdict = "below the rigid capacity: an admissible force state exists there; the elastic network (or the "
                 "Newton solver) failed first";
@@ -1033,13 +1051,18 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
   const double e_relax = std::copysign(std::min(std::abs(l.e1), e_cap), l.e1);
   const Crossing cr = solver_->cross(e_relax, l, out_);
   if (cr.md_failed) {
-    out_.end = PathEnd::NoEquilibrium;
-    char buf[400];
+    // Lateral stresses off by half of P (md triax's sample_lost criterion) past the peak: the
+    // network came apart, its limit load is the peak; otherwise the relaxation just did not settle.
+    const bool lost = cr.report.stress >= 0.5 && q_ < out_.q_peak;
+    out_.end = lost ? PathEnd::NetworkLost : PathEnd::NoEquilibrium;
+    char buf[500];
     std::snprintf(buf, sizeof buf,
                   "the network could not be brought back to equilibrium from q/P = %.6g: MD relaxation at fixed "
                   "axial strain ended after %ld steps with max force %.3g a^2 P, torque %.3g a^3 P, lateral "
-                  "stress error %.3g P (the network has come apart or lost its lateral support)",
-                  q_, cr.steps, cr.report.force, cr.report.torque, cr.report.stress);
+                  "stress error %.3g P (%s)%s",
+                  q_, cr.steps, cr.report.force, cr.report.torque, cr.report.stress,
+                  lost ? "the network has come apart" : "the network has come apart or lost its lateral support",
+                  lost ? "; its limit load is the peak reached before" : "");
     out_.info.message = buf;
     return false;
   }
@@ -1209,9 +1232,8 @@ PathResult PathRunner::finish(std::clock_t c0) {
   if (out_.end == PathEnd::MaxIncrements) out_.info.message = "increment budget exhausted";
   const State& last = solver_->base().state;
   if (set_.certify_failure &&
-      (out_.end == PathEnd::NoEquilibrium || out_.end == PathEnd::Singular || out_.end == PathEnd::LimitLoad))
-    out_.capacity = certify_failure(last, P_, out_.end == PathEnd::LimitLoad ? out_.q_peak : q_,
-                                    out_.end == PathEnd::LimitLoad);
+      (out_.end == PathEnd::NoEquilibrium || out_.end == PathEnd::Singular || limit_end(out_.end)))
+    out_.capacity = certify_failure(last, P_, limit_end(out_.end) ? out_.q_peak : q_, limit_end(out_.end));
   out_.q_end = q_;
   out_.final_state = last;
   out_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();

@@ -51,6 +51,7 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
   if (!(o.tolerance >= 1e-14 && o.tolerance <= 1e-4)) bad_value("--tolerance", "in [1e-14, 0.0001]", o.tolerance);
   if (o.max_increments <= 0) bad_value("--max-increments", "positive", o.max_increments);
   if (o.relax_steps < 0) bad_value("--relax-steps", "non-negative", static_cast<double>(o.relax_steps));
+  if (!(o.relax_inertia >= 0 && o.relax_inertia <= 1e-2)) bad_value("--relax-inertia", "in [0, 0.01]", o.relax_inertia);
   if (o.preconditioner != "cholmod" && o.preconditioner != "amg")
     throw Error("--preconditioner: must be cholmod or amg (got '" + o.preconditioner + "')");
   if (o.crossing != "md" && o.crossing != "energy")
@@ -71,6 +72,7 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
   set.strain_takeover = !o.stress_only;
   set.max_increments = o.max_increments;
   set.relax_steps = o.relax_steps;
+  set.relax_inertia = o.relax_inertia;
   set.amg = o.preconditioner == "amg";
   set.crossing = o.crossing == "energy" ? statics::SnapCrossing::EnergyMinimization : statics::SnapCrossing::MdRelaxation;
   return set;

@@ -138,8 +138,12 @@ struct RelaxResult {
   SolverInfo info;
   EquilibriumReport report;     // at the end
 };
+// With `strain` != 0, the axial strain `strain` (compressive positive) is first applied through
+// the strain rate, at the inertia number `inertia` (as a triaxial test applies it), the lateral
+// stresses held; the relaxation at fixed axial strain follows. Its steps count in max_steps.
 RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps,
-                                        Settings settings = {}, double force_tol = 0.5e-4);
+                                        Settings settings = {}, double force_tol = 0.5e-4,
+                                        double strain = 0.0, double inertia = 1e-5);
 
 // Least-squares slope of q against eps_a from the start of `branch` over |q - q_0| <= window * P:
 // the tangent modulus at the start of a branch (the initial Young modulus for branch 0).

@@ -80,11 +80,15 @@ struct PathSettings {
   SnapCrossing crossing = SnapCrossing::MdRelaxation;
   int relax_after_halvings = 3;
   double relax_zeta = 0.5;
+  // How the strain of a crossing is applied: through the strain rate at this inertia number (as
+  // MD NCC applies it), then the relaxation; 0: the strain applied at once, affinely, every
+  // contact loaded by the law over that motion. docs/static-solver.md, "Robustness".
+  double relax_inertia = 1e-5;
   // With relaxations, q/P drops at each snap and rises again; the path ends as LimitLoad when q/P
   // has not risen by limit_q_tolerance over an axial strain of limit_strain_window x the strain
   // where it last did (or in two smooth increments in a row, as without relaxations).
-  double limit_strain_window = 0.25;
-  double limit_q_tolerance = 1e-3;  // q/P: a smaller rise along a plateau is not a new peak
+  double limit_strain_window = 0.5;
+  double limit_q_tolerance = 2e-4;  // q/P: a smaller rise along a plateau is not a new peak
   double regularization = 1e-10; // diagonal shift of the grain block, relative to its mean
   // GMRES's relative tolerance where the Newton residual is below 1e-3 is 1e-4; with
   // adaptive_forcing, loosened where less is enough to land below a tenth of `tolerance`
@@ -126,8 +130,13 @@ struct IncrementRecord {
 //   ReachedQmax, LimitLoad -> Success (the path found what the network does);
 //   NoEquilibrium -> NotConverged; Singular -> NumericalIssue; VerificationFailed -> Rejected;
 //   MaxIncrements -> BudgetExhausted; Stopped -> Stopped.
-enum class PathEnd { ReachedQmax, LimitLoad, NoEquilibrium, Singular, VerificationFailed, MaxIncrements, Stopped };
+// NetworkLost: past the peak (q_peak, the limit load), a snap's relaxation found the network come
+// apart (lateral stresses lost, as MD NCC loses the sample: md triax's sample_lost).
+enum class PathEnd { ReachedQmax, LimitLoad, NetworkLost, NoEquilibrium, Singular, VerificationFailed, MaxIncrements,
+                     Stopped };
 const char* to_string(PathEnd e);
+// The path ended at the network's own limit (LimitLoad, NetworkLost): q_peak is its limit load.
+inline bool limit_end(PathEnd e) { return e == PathEnd::LimitLoad || e == PathEnd::NetworkLost; }
 Status to_status(PathEnd e);
 
 // Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the

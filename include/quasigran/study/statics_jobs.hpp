@@ -46,6 +46,7 @@ struct StaticPathOptions {
   double tolerance = statics::PathSettings{}.tolerance;  // in [1e-14, 1e-4]
   int max_increments = statics::PathSettings{}.max_increments;
   long relax_steps = statics::PathSettings{}.relax_steps;
+  double relax_inertia = statics::PathSettings{}.relax_inertia;  // >= 0; 0: the strain at once
   std::string preconditioner = "cholmod";  // GMRES's: cholmod (factor) or amg (hypre BoomerAMG)
   std::string crossing = "md";     // snap-throughs: md (relaxation) or energy (Ipopt minimizer)
   std::string out;                 // CSV of the path, and its .json summary beside it
