@@ -40,7 +40,8 @@ int run_export(CLI::App* cmd, ExportArgs& a) {
   else if (a.job == "triax") a.o.kind = LammpsJobKind::Triax;
   else throw Error("--job: unknown job '" + a.job + "' (known: compress, triax)");
   check_job_options(cmd, a.o.kind);
-  if (a.o.kind == LammpsJobKind::Compress && cmd->count("--pressure") == 0) a.o.pressure = 100e3;  // compress's default
+  if (a.o.kind == LammpsJobKind::Compress && cmd->count("--pressure") == 0)
+    a.o.pressure = md::CompressSettings{}.pressure;  // compress's default
   if (!a.reverse_at.empty())
     throw Error("--reverse-at: load reversals are not exported (run the test to the reversal point, import the "
                 "final dump and export the unloading from there)");
@@ -66,6 +67,7 @@ Command add_export_lammps_command(CLI::App& app) {
   cmd->add_option("--job", a->job, "compress or triax")->required();
   cmd->add_option("--out", a->out, "directory for packing.data, in.<job>, export.json (and the run's outputs)")
       ->required();
+  static_assert(md::CompressSettings{}.pressure == 1e5, "the --pressure help below gives compress's default");
   cmd->add_option("--pressure", a->o.pressure, "compress: target pressure [Pa] (default 1e5); triax: lateral stress "
                                                "(default: the state's)")
       ->check(CLI::PositiveNumber);

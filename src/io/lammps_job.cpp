@@ -111,7 +111,7 @@ Numbers derive_numbers(const State& state, const LammpsJobSettings& o, LammpsJob
   n.mean_mass = engine.mean_mass();
   n.skin = o.skin * n.mean_diameter;
   if (o.kind == LammpsJobKind::Compress) {
-    n.steps = o.max_steps > 0 ? o.max_steps : 2'000'000;
+    n.steps = o.max_steps > 0 ? o.max_steps : md::CompressSettings{}.max_steps;
     n.record_steps = o.check_interval;
   } else {
     n.M = 0.5 * (md::voigt_axis_modulus(s, 1) + md::voigt_axis_modulus(s, 2));

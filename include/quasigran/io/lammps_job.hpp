@@ -4,6 +4,8 @@
 // `mpirun -np K lmp -in DIR/in.<job>` reproduces `quasigran compress|triax` on many ranks.
 // docs/lammps.md lists what maps exactly and what differs.
 #include "quasigran/core/state.hpp"
+#include "quasigran/md/compress.hpp"
+#include "quasigran/md/triaxial.hpp"
 
 #include <string>
 #include <vector>
@@ -13,24 +15,29 @@ namespace qg {
 enum class LammpsJobKind { Compress, Triax };
 
 // The options of `quasigran compress` and `quasigran triax` that the script reproduces, with the
-// same defaults and meanings (apps/commands/md_commands.cpp, apps/commands/triax.cpp).
+// same defaults (read from md::Settings, md::CompressSettings, md::TriaxialSettings and
+// md::RunSettings) and meanings (apps/commands/md_commands.cpp, apps/commands/triax.cpp).
 struct LammpsJobSettings {
   LammpsJobKind kind = LammpsJobKind::Triax;
   double pressure = 0;           // compress: target (> 0); triax: lateral stress, 0 = the state's
   double mu = -1, zeta = -1;     // < 0: the state's material
-  long max_steps = 0;            // 0: the command's default (compress 2e6, triax unbounded)
-  double dt_safety = 0.1;        // time step rule of md::Settings
-  double skin = 0.1;             // Verlet skin in mean diameters (md::Settings::skin)
+  // 0: the command's default (compress md::CompressSettings::max_steps, triax unbounded)
+  long max_steps = 0;
+  double dt_safety = md::Settings{}.dt_safety;  // time step rule of md::Settings
+  double skin = md::Settings{}.skin;            // Verlet skin in mean diameters
   // compress: the engine's stress control (md::Settings)
-  double control_inertia = 1e-3, control_gain = 0.5, control_deadband = 0.5e-4;
+  double control_inertia = md::Settings{}.control_inertia, control_gain = md::Settings{}.control_gain,
+         control_deadband = md::Settings{}.control_deadband;
   // triax (md::TriaxialSettings)
-  double inertia = 1e-3, strain_max = 0.05, record_strain = 0, control_bandwidth = 5;
+  double inertia = md::TriaxialSettings{}.inertia, strain_max = md::TriaxialSettings{}.strain_max,
+         record_strain = md::TriaxialSettings{}.record_strain,
+         control_bandwidth = md::TriaxialSettings{}.control_bandwidth;
   // Before a triaxial test: at most this many steps with every axis held at P by the compress
   // control, stopped at SPEC §3 equilibrium, to rebuild the tangential forces a data file cannot
   // carry. 0: none.
   long settle_steps = 0;
   long dump_every = 0;           // steps between atom + contact dumps; 0: only the final ones
-  long check_interval = 200;     // steps between equilibrium checks (md::RunSettings)
+  long check_interval = md::RunSettings{}.check_interval;  // steps between equilibrium checks
 };
 
 // What was written and the numbers the script uses.

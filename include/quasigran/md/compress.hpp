@@ -11,6 +11,16 @@ struct HistoryRow {
   double time, solid_fraction, pressure, z, kinetic_energy;
 };
 
+// The defaults of an isotropic compression job, the one place they live: study::CompressOptions
+// (`quasigran compress`, Python's compress), the compress scene (study::SceneCompressSettings)
+// and `export-lammps --job compress` read them. The engine's own (control_inertia, control_gain,
+// dt_safety, ncc) are md::Settings'; md::prepare's stages have their own budget
+// (PrepareSettings::max_steps).
+struct CompressSettings {
+  double pressure = 100e3;     // target isotropic pressure [Pa]
+  long max_steps = 2'000'000;  // step budget (RunSettings::max_steps of the compression)
+};
+
 struct CompressResult {
   // As RunResult::info (Success: equilibrium), iterations: MD steps, seconds: the whole call.
   SolverInfo info;

@@ -2,12 +2,12 @@
 // The MD commands as library jobs: what `quasigran gas|compress|prepare|triax` runs, and what the
 // Python module's functions of the same names call. Each job takes an <Name>Options whose fields
 // are the command's long options (--strain-max -> strain_max), with the defaults of the solver's
-// own settings (md::Settings, md::PrepareSettings, md::TriaxialSettings: the one place defaults
-// live), writes OUT and its companions exactly as the command does (an `.unfinished` state when a
-// budget runs out or the run is stopped), reports progress and polls the stop flag through Hooks,
-// and returns what the command prints: the JSON summary (its --json output / .json file) and its
-// CSV's columns. The job prints nothing; the command turns the progress events and the result
-// into its stderr lines.
+// own settings (md::Settings, md::CompressSettings, md::PrepareSettings, md::TriaxialSettings:
+// the one place defaults live), writes OUT and its companions exactly as the command does (an
+// `.unfinished` state when a budget runs out or the run is stopped), reports progress and polls
+// the stop flag through Hooks, and returns what the command prints: the JSON summary (its --json
+// output / .json file) and its CSV's columns. The job prints nothing; the command turns the
+// progress events and the result into its stderr lines.
 //
 // Each job checks its options before it runs: a bad value is a qg::Error naming the option,
 // "--strain-max: value must be in [1e-09, 0.5] (got 0.6)", the one message the CLI and Python
@@ -63,9 +63,9 @@ JobResult run_gas(const GasOptions& o, const Hooks& hooks = {});
 
 // compress: isotropic compression to equilibrium (md::compress_isotropic).
 struct CompressOptions {
-  double pressure = 100e3;
+  double pressure = md::CompressSettings{}.pressure;
   std::optional<double> mu, zeta;  // unset: the state's
-  long max_steps = 2'000'000;
+  long max_steps = md::CompressSettings{}.max_steps;
   double control_inertia = md::Settings{}.control_inertia;
   double control_gain = md::Settings{}.control_gain;
   double dt_safety = md::Settings{}.dt_safety;

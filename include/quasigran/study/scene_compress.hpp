@@ -4,9 +4,10 @@
 // writes them) and a VTK view.
 #include "quasigran/core/size_distribution.hpp"
 #include "quasigran/core/state.hpp"
+#include "quasigran/md/compress.hpp"
 #include "quasigran/md/engine.hpp"
-#include "quasigran/md/run.hpp"
 #include "quasigran/study/hooks.hpp"
+#include "quasigran/study/md_jobs.hpp"
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -14,16 +15,18 @@
 
 namespace qg::study {
 
-// The job's parameters and their defaults (the scene's keys, docs/reference/scenes.md).
+// The job's parameters and their defaults (the scene's keys, docs/reference/scenes.md): the gas
+// command's (GasOptions) and the compress command's (md::CompressSettings, md::Settings), but for
+// mu and zeta, which the scene sets for a frictionless, damped assembly.
 struct SceneCompressSettings {
-  std::size_t grains = 500;
-  std::uint64_t seed = 1;
-  double solid_fraction = 0.3;  // of the gas
-  SizeDistribution sizes = SizeDistribution::monodisperse(1e-3);
-  double pressure = 100e3;      // Pa
+  std::size_t grains = GasOptions{}.grains;
+  std::uint64_t seed = GasOptions{}.seed;
+  double solid_fraction = GasOptions{}.solid_fraction;  // of the gas
+  SizeDistribution sizes = SizeDistribution::monodisperse(GasOptions::default_diameter);
+  double pressure = md::CompressSettings{}.pressure;    // Pa
   double mu = 0;                // friction during the compression (< 0: the gas's own)
   double zeta = 0.7;            // normal damping, fraction of critical (< 0: the gas's own)
-  long max_steps = 2'000'000;
+  long max_steps = md::CompressSettings{}.max_steps;
   double control_inertia = md::Settings{}.control_inertia;  // cap on the compression rate
   std::string out = "results/default";                        // output directory
 };

@@ -24,17 +24,17 @@ struct TriaxStudySettings {
   std::vector<char> protocols{'A'};  // 'A', 'C'
   std::vector<std::uint64_t> seeds{1};
   std::vector<double> pressures{100e3};
-  std::vector<double> inertia{1e-3};
+  std::vector<double> inertia{md::TriaxialSettings{}.inertia};
   std::vector<double> zeta{0.7};
   std::vector<bool> ncc{false};
   double mu = 0.3;                   // friction during the tests
-  double strain_max = 0.05;
+  double strain_max = md::TriaxialSettings{}.strain_max;
   std::vector<double> reverse_at;
   double control_bandwidth = md::TriaxialSettings{}.control_bandwidth;
   // Prepared states: where they go, their grains and sizes, the ladder, the step budget.
   std::string states = "results/states";
   std::size_t grains = md::PrepareSettings{}.grains;
-  SizeDistribution sizes = SizeDistribution::monodisperse(1e-3);
+  SizeDistribution sizes = md::PrepareSettings{}.sizes;
   std::vector<double> ladder = md::PrepareSettings{}.pressures;
   long prepare_max_steps = md::PrepareSettings{}.max_steps;
   std::string out = "results/study";
