@@ -452,3 +452,32 @@ TEST(StaticsPath, CrossedSnapsStayOnTheMdNccPath) {
   EXPECT_LT(g, 5e-3);
   EXPECT_GT(a, 2 * g);
 }
+
+// The loose polydisperse state of issue 14 (a gas compressed with friction: z* 4.72, 14% rattlers,
+// data/states/README.md): its fixed network fails by snaps and comes apart. The static path ends
+// at its limit load (or where the network comes apart past it), at MD NCC's peak on the same
+// network within 0.01, every increment verified.
+TEST(StaticsPath, LoosePolydisperseStateEndsAtMdNccsPeak) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/poly/D-uniform-2-100000.state");
+  State md_state = s;
+  md::TriaxialSettings o;
+  o.inertia = 1e-5;
+  o.strain_max = 2e-3;
+  o.progress_seconds = 0;
+  md::Settings ms;
+  ms.ncc = true;
+  const md::TriaxialResult md = md::run_triaxial(md_state, o, ms);
+  const double md_peak = md.summary()["peak_q_over_P"].get<double>();
+  PathSettings set;
+  set.q_max = 3;
+  set.dq = 0.1;
+  set.progress_seconds = 0;
+  set.certify_failure = false;
+  const PathResult r = run_path(s, set);
+  std::printf("static %s at q/P peak %.4f (MD NCC at I = 1e-5: %.4f, %s)\n", to_string(r.end), r.q_peak, md_peak,
+              md::to_string(md.end));
+  EXPECT_TRUE(limit_end(r.end)) << r.info.message;
+  EXPECT_GT(r.relaxations, 0);
+  EXPECT_NEAR(r.q_peak, md_peak, 0.01);
+  for (std::size_t k = 1; k < r.records.size(); ++k) EXPECT_LT(r.records[k].residual, 1e-4) << "increment " << k;
+}

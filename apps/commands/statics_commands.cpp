@@ -98,6 +98,9 @@ void print_static(const study::StaticPathJobResult& job) {
   if (r.relaxations > 0)
     std::printf("snap-throughs crossed by MD relaxation: %d (%ld MD steps, %.1f s)\n", r.relaxations,
                 r.relax_md_steps, r.relax_seconds);
+  if (r.accepted_at_spec_tolerance > 0)
+    std::printf("relaxed increments accepted at the SPEC's equilibrium tolerance (Newton could not finish them to "
+                "--tolerance): %d\n", r.accepted_at_spec_tolerance);
   if (r.new_contacts_q >= 0)
     std::printf("pairs outside the fixed network overlap from q/P %.6g on (new contacts the network ignores, "
                 "as MD NCC does): %d at the end, deepest h/R %.3g\n", r.new_contacts_q,

@@ -75,6 +75,7 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
   j["renetworks"] = r.renetworks;
   j["grains_left_network"] = r.removed_grains;
   j["relaxations"] = r.relaxations;
+  j["accepted_at_spec_tolerance"] = r.accepted_at_spec_tolerance;
   j["relax_md_steps"] = r.relax_md_steps;
   j["relax_seconds"] = r.relax_seconds;
   j["energy_crossings"] = r.energy_crossings;
@@ -106,7 +107,8 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
                    {"relax_steps", s.relax_steps},
                    {"preconditioner", s.amg ? "amg" : "cholmod"},
                    {"crossing", s.crossing == statics::SnapCrossing::EnergyMinimization ? "energy" : "md"}, {"relax_after_halvings", s.relax_after_halvings},
-                   {"relax_zeta", s.relax_zeta}, {"limit_strain_window", s.limit_strain_window},
+                   {"relax_zeta", s.relax_zeta}, {"relax_inertia", s.relax_inertia},
+                   {"limit_strain_window", s.limit_strain_window},
                    {"limit_q_tolerance", s.limit_q_tolerance}};
   return j;
 }

@@ -630,6 +630,12 @@ Crossing cross_by_relaxation(Base& b, double e1, Loading l, const PathSettings& 
     c.nw = newton(b, l, set, a, P, Eigen::VectorXd(), ws);
     if (c.nw.converged) return c;
   }
+  // A relaxed state Newton could not finish (a soft mode still creeping) but in equilibrium by
+  // the SPEC's criteria with a margin: accepted there, and verified like any other increment.
+  if (c.nw.trial.scaled < 0.5 * set.verify_tol) {
+    c.nw.converged = true;
+    ++out.accepted_at_spec_tolerance;
+  }
   return c;
 }
 

@@ -180,6 +180,9 @@ struct PathResult {
   int renetworks = 0;                     // restarts on a smaller network: grains that carry nothing left it
   int removed_grains = 0;                 // grains removed that way
   int relaxations = 0;                    // increments crossed by MD relaxation (PathSettings::relax_steps)
+  // Relaxed increments Newton could not finish to `tolerance` but that meet half the SPEC's
+  // equilibrium tolerance (verify_tol / 2), accepted there and verified like any other.
+  int accepted_at_spec_tolerance = 0;
   long relax_md_steps = 0;
   double relax_seconds = 0;
   // SnapCrossing::EnergyMinimization: crossings the minimizer made, those it failed (then
