@@ -484,6 +484,9 @@ void rebase(Base& b, const State& relaxed) {
 
 struct Relaxation {
   bool converged = false;
+  // Not converged to its tolerance, but at rest by the first try's (a tighter try ran out of MD
+  // steps on a creeping soft mode): the base moved there, and Newton may still finish it.
+  bool usable = false;
   long steps = 0;             // MD steps, or Ipopt iterations (SnapCrossing::EnergyMinimization)
   double seconds = 0;
   md::EquilibriumReport report;
@@ -527,7 +530,10 @@ Relaxation relax_across(Base& b, double e1, double P, double a, const PathSettin
   out.converged = r.info.ok();
   out.steps = r.info.iterations;
   out.report = r.report;
-  if (out.converged) rebase(b, r.state);
+  const double first_tol = 0.5e-4;  // cross_by_relaxation's first try
+  out.usable = out.converged || (r.report.force < first_tol && r.report.torque < first_tol &&
+                                 r.report.stress < r.report.stress_tol);
+  if (out.usable) rebase(b, r.state);
 
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
@@ -547,7 +553,7 @@ Relaxation minimize_across(Base& b, double e1, double P, double a) {
   }
   const EnergyStepResult r = minimize_increment(b.state, b.net, ft, n, kt, e1, P, a);
   Relaxation out;
-  out.converged = r.info.ok();
+  out.converged = out.usable = r.info.ok();
   out.steps = std::max(1L, static_cast<long>(r.info.iterations));
   out.seconds = r.info.seconds;
   if (out.converged) rebase(b, r.state);
@@ -622,14 +628,15 @@ Crossing cross_by_relaxation(Base& b, double e1, Loading l, const PathSettings& 
     out.relax_md_steps += rx.steps;
     out.relax_seconds += rx.seconds;
     c.steps += rx.steps;
-    if (!rx.converged) {
+    if (!rx.usable || (attempt == 0 && !rx.converged)) {
       c.md_failed = true;
       c.report = rx.report;
       return c;
     }
     c.nw = newton(b, l, set, a, P, Eigen::VectorXd(), ws);
-    if (c.nw.converged) return c;
+    if (c.nw.converged || !rx.converged) break;  // MD can relax no further within its budget
   }
+  if (c.nw.converged) return c;
   // A relaxed state Newton could not finish (a soft mode still creeping) but in equilibrium by
   // the SPEC's criteria with a margin: accepted there, and verified like any other increment.
   if (c.nw.trial.scaled < 0.5 * set.verify_tol) {
