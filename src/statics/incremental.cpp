@@ -1067,8 +1067,23 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
     // Lateral stresses off by half of P (md triax's sample_lost criterion) past the peak: the
     // network came apart, its limit load is the peak; otherwise the relaxation just did not settle.
     const bool lost = cr.report.stress >= 0.5 && q_ < out_.q_peak;
-    out_.end = lost ? PathEnd::NetworkLost : PathEnd::NoEquilibrium;
+    // Within the SPEC's equilibrium tolerance but not at rest by the crossing's after the whole MD
+    // budget: the network creeps at fixed strain (MD NCC flows there); no static equilibrium is
+    // near, the end of the fixed network's quasistatic path.
+    const bool creeps = !lost && cr.report.force < set_.verify_tol && cr.report.torque < set_.verify_tol &&
+                        cr.report.stress < set_.verify_tol && out_.q_peak > 0;
+    out_.end = lost ? PathEnd::NetworkLost : creeps ? PathEnd::LimitLoad : PathEnd::NoEquilibrium;
     char buf[500];
+    if (creeps) {
+      std::snprintf(buf, sizeof buf,
+                    "the network creeps at q/P = %.6g (eps_a %.6g): MD relaxation at fixed axial strain did not bring "
+                    "it to rest in %ld steps (max force %.3g a^2 P, torque %.3g a^3 P, lateral stress error %.3g P: "
+                    "inside the SPEC's tolerance, not the crossing's); its limit load is the peak reached, %.6g",
+                    q_, out_.records.back().eps_a, cr.steps, cr.report.force, cr.report.torque, cr.report.stress,
+                    out_.q_peak);
+      out_.info.message = buf;
+      return false;
+    }
     std::snprintf(buf, sizeof buf,
                   "the network could not be brought back to equilibrium from q/P = %.6g: MD relaxation at fixed "
                   "axial strain ended after %ld steps with max force %.3g a^2 P, torque %.3g a^3 P, lateral "
