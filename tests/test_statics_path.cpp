@@ -411,6 +411,19 @@ TEST(StaticsPath, SnapThroughsAreCrossedByTheEnergyMinimizerAndEveryIncrementVer
   c.expect_crossed(on);
 }
 
+// MD NCC's triaxial test of `s` at I = 1e-5 to `strain_max` (rows every `record_strain`; 0: the
+// default).
+md::TriaxialResult md_ncc(State s, double strain_max, double record_strain = 0) {
+  md::TriaxialSettings o;
+  o.inertia = 1e-5;
+  o.strain_max = strain_max;
+  o.record_strain = record_strain;
+  o.progress_seconds = 0;
+  md::Settings ms;
+  ms.ncc = true;
+  return md::run_triaxial(s, o, ms);
+}
+
 // The largest |q/P| difference between a static path and MD NCC at the static path's strains
 // (MD's rows interpolated linearly in eps_a).
 double largest_gap_to_md(const PathResult& p, const std::vector<md::TriaxialRow>& md) {
@@ -430,15 +443,7 @@ double largest_gap_to_md(const PathResult& p, const std::vector<md::TriaxialRow>
 // lower at every crossing (on this case every increment is a crossing).
 TEST(StaticsPath, CrossedSnapsStayOnTheMdNccPath) {
   SnapCase c;
-  State md_state = c.s;
-  md::TriaxialSettings o;
-  o.inertia = 1e-5;
-  o.strain_max = 0.9e-4;
-  o.record_strain = 1e-6;
-  o.progress_seconds = 0;
-  md::Settings ms;
-  ms.ncc = true;
-  const md::TriaxialResult md = md::run_triaxial(md_state, o, ms);
+  const md::TriaxialResult md = md_ncc(c.s, 0.9e-4, 1e-6);
   ASSERT_EQ(md.end, md::TriaxialEnd::StrainMax) << md.info.message;
   c.set.max_increments = 16;
   const PathResult gradual = run_path(c.s, c.set);
@@ -459,14 +464,7 @@ TEST(StaticsPath, CrossedSnapsStayOnTheMdNccPath) {
 // network within 0.01, every increment verified.
 TEST(StaticsPath, LoosePolydisperseStateEndsAtMdNccsPeak) {
   const State s = read_state(std::string(QG_DATA_DIR) + "/states/poly/D-uniform-2-100000.state");
-  State md_state = s;
-  md::TriaxialSettings o;
-  o.inertia = 1e-5;
-  o.strain_max = 2e-3;
-  o.progress_seconds = 0;
-  md::Settings ms;
-  ms.ncc = true;
-  const md::TriaxialResult md = md::run_triaxial(md_state, o, ms);
+  const md::TriaxialResult md = md_ncc(s, 2e-3);
   const double md_peak = md.summary()["peak_q_over_P"].get<double>();
   PathSettings set;
   set.q_max = 3;
