@@ -5,10 +5,13 @@
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/md/gas.hpp"
 #include "quasigran/study/md_jobs.hpp"
+#include "quasigran/study/scene_compress.hpp"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
+#include <numbers>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -55,6 +58,47 @@ TEST(MdJobs, TablesWriteTheBytesOfTheMdWriters) {
 
 // A stop flag raised before the run: the compression stops at its first check, writes the
 // .unfinished state, its history and a summary that says it was stopped, and returns 2.
+// The gas defaults live in md::GasSettings, with the values docs/reference/gas.md gives: the gas
+// job with no option set draws md::random_gas's gas of those settings (its default diameter
+// included), and the compress scene's gas and protocol A's starting gas read the same.
+TEST(MdJobs, GasDefaultsAreMdGasSettings) {
+  const md::GasSettings d;
+  EXPECT_EQ(d.grains, 500u);
+  EXPECT_EQ(d.solid_fraction, 0.3);
+  EXPECT_EQ(d.seed, 1u);
+  EXPECT_EQ(d.diameter, 1e-3);
+
+  const study::GasOptions g;
+  EXPECT_EQ(g.grains, d.grains);
+  EXPECT_EQ(g.solid_fraction, d.solid_fraction);
+  EXPECT_EQ(g.seed, d.seed);
+  EXPECT_FALSE(g.diameter.has_value());
+  const State job = study::run_gas(g).state;
+  const State lib = md::random_gas(d.grains, d.solid_fraction, d.seed);
+  ASSERT_EQ(job.grains.size(), d.grains);
+  ASSERT_EQ(lib.grains.size(), d.grains);
+  EXPECT_EQ(job.cell.L, lib.cell.L);
+  for (std::size_t i = 0; i < d.grains; ++i) {
+    EXPECT_EQ(job.grains.r[i], d.diameter / 2) << i;
+    EXPECT_EQ(lib.grains.r[i], d.diameter / 2) << i;
+    EXPECT_EQ(job.grains.x[i], lib.grains.x[i]) << i;
+  }
+  const double grain_volume = static_cast<double>(d.grains) * std::numbers::pi * std::pow(d.diameter, 3) / 6;
+  EXPECT_NEAR(grain_volume / job.cell.volume(), d.solid_fraction, 1e-12);
+
+  const study::SceneCompressSettings s;
+  EXPECT_EQ(s.grains, d.grains);
+  EXPECT_EQ(s.seed, d.seed);
+  EXPECT_EQ(s.solid_fraction, d.solid_fraction);
+  EXPECT_EQ(s.sizes.kind, SizeDistribution::Kind::Monodisperse);
+  EXPECT_EQ(s.sizes.d1, d.diameter);
+
+  const md::PrepareSettings p;
+  EXPECT_EQ(p.gas_solid_fraction, d.solid_fraction);
+  EXPECT_EQ(p.sizes.kind, SizeDistribution::Kind::Monodisperse);
+  EXPECT_EQ(p.sizes.d1, d.diameter);
+}
+
 TEST(MdJobs, StoppedCompressionLeavesItsUnfinishedState) {
   study::GasOptions g;
   g.grains = 60;

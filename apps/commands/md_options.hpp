@@ -13,6 +13,7 @@
 namespace qg::cli {
 
 inline void add_gas_options(CLI::App* cmd, study::GasOptions& a) {
+  static_assert(md::GasSettings{}.diameter == 1e-3, "the --diameter help below gives the default diameter");
   cmd->add_option("--grains", a.grains, "number of grains");
   cmd->add_option("--solid-fraction", a.solid_fraction, "solid fraction (<= 0.4)");
   cmd->add_option("--seed", a.seed, "random seed");
@@ -34,6 +35,8 @@ inline void add_compress_options(CLI::App* cmd, study::CompressOptions& a) {
 }
 
 inline void add_prepare_options(CLI::App* cmd, study::PrepareOptions& a) {
+  // md::PrepareSettings::sizes: equal spheres of md::GasSettings::diameter.
+  static_assert(md::GasSettings{}.diameter == 1e-3, "the --size-distribution help below gives the gas's diameter");
   cmd->add_option("--protocol", a.protocol, "A (frictionless assembly) or C (A dilated, mixed, frictional)");
   cmd->add_option("--grains", a.grains, "number of grains");
   cmd->add_option("--seeds,--seed", a.seeds, "seeds: 3, 1-5 or 1,4,7");

@@ -134,9 +134,9 @@ void check_prepare_options(const PrepareOptions& o) {
 
 JobResult run_gas(const GasOptions& o, const Hooks&) {
   check_gas_options(o);
-  const SizeDistribution sizes = o.size_distribution.empty()
-                                     ? SizeDistribution::monodisperse(o.diameter.value_or(GasOptions::default_diameter))
-                                     : parse_size_option(o.size_distribution);
+  const SizeDistribution sizes =
+      o.size_distribution.empty() ? SizeDistribution::monodisperse(o.diameter.value_or(md::GasSettings{}.diameter))
+                                  : parse_size_option(o.size_distribution);
   JobResult r;
   r.state = md::random_gas(o.grains, o.solid_fraction, o.seed, sizes);
   if (!o.out.empty()) write_state(r.state, o.out);

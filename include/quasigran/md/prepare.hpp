@@ -2,6 +2,7 @@
 // Sample preparation (SPEC §4): protocols A and C and the pressure ladder.
 #include "quasigran/core/size_distribution.hpp"
 #include "quasigran/md/compress.hpp"
+#include "quasigran/md/gas.hpp"
 #include "quasigran/md/run.hpp"
 
 #include <atomic>
@@ -39,9 +40,9 @@ struct PrepareSettings {
   std::uint64_t seed = 1;
   std::vector<double> pressures{10e3, 31.6e3, 100e3, 316e3, 1e6};
   Material material{};                  // the glass of SPEC §1, mu = 0.3: what every state carries
-  SizeDistribution sizes = SizeDistribution::monodisperse(1e-3);  // protocol A's gas
+  SizeDistribution sizes = SizeDistribution::monodisperse(GasSettings{}.diameter);  // protocol A's gas
   double assembly_zeta = 0.7;           // normal damping while compressing
-  double gas_solid_fraction = 0.3;      // protocol A's starting gas
+  double gas_solid_fraction = GasSettings{}.solid_fraction;  // protocol A's starting gas
   double mixing_dilation = 1.005;       // protocol C: homothetic dilation of the A state
   double collisions_per_grain = 50;     // protocol C: mixing length
   Settings md;                          // control gain, rate cap, time step rule

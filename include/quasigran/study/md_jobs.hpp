@@ -2,12 +2,12 @@
 // The MD commands as library jobs: what `quasigran gas|compress|prepare|triax` runs, and what the
 // Python module's functions of the same names call. Each job takes an <Name>Options whose fields
 // are the command's long options (--strain-max -> strain_max), with the defaults of the solver's
-// own settings (md::Settings, md::CompressSettings, md::PrepareSettings, md::TriaxialSettings:
-// the one place defaults live), writes OUT and its companions exactly as the command does (an
-// `.unfinished` state when a budget runs out or the run is stopped), reports progress and polls
-// the stop flag through Hooks, and returns what the command prints: the JSON summary (its --json
-// output / .json file) and its CSV's columns. The job prints nothing; the command turns the
-// progress events and the result into its stderr lines.
+// own settings (md::Settings, md::GasSettings, md::CompressSettings, md::PrepareSettings,
+// md::TriaxialSettings: the one place defaults live), writes OUT and its companions exactly as
+// the command does (an `.unfinished` state when a budget runs out or the run is stopped), reports
+// progress and polls the stop flag through Hooks, and returns what the command prints: the JSON
+// summary (its --json output / .json file) and its CSV's columns. The job prints nothing; the
+// command turns the progress events and the result into its stderr lines.
 //
 // Each job checks its options before it runs: a bad value is a qg::Error naming the option,
 // "--strain-max: value must be in [1e-09, 0.5] (got 0.6)", the one message the CLI and Python
@@ -27,6 +27,7 @@
 #include "quasigran/core/size_distribution.hpp"
 #include "quasigran/core/state.hpp"
 #include "quasigran/md/compress.hpp"
+#include "quasigran/md/gas.hpp"
 #include "quasigran/md/prepare.hpp"
 #include "quasigran/md/triaxial.hpp"
 #include "quasigran/study/hooks.hpp"
@@ -51,11 +52,11 @@ struct JobResult {
 
 // gas: a random non-overlapping gas (md::random_gas). No summary, no records.
 struct GasOptions {
-  std::size_t grains = 500;
-  double solid_fraction = 0.3;
-  std::uint64_t seed = 1;
-  static constexpr double default_diameter = 1e-3;
-  std::optional<double> diameter;  // equal spheres (unset: default_diameter); excludes size_distribution
+  std::size_t grains = md::GasSettings{}.grains;
+  double solid_fraction = md::GasSettings{}.solid_fraction;
+  std::uint64_t seed = md::GasSettings{}.seed;
+  // Equal spheres of this diameter (unset: md::GasSettings::diameter); excludes size_distribution.
+  std::optional<double> diameter;
   std::string size_distribution;   // SizeDistribution's text form; "" = equal spheres
   std::string out;                // the state file (any write_state format); "" = not written
 };

@@ -6,6 +6,7 @@
 #include "quasigran/core/state.hpp"
 #include "quasigran/md/compress.hpp"
 #include "quasigran/md/engine.hpp"
+#include "quasigran/md/gas.hpp"
 #include "quasigran/study/hooks.hpp"
 #include "quasigran/study/md_jobs.hpp"
 
@@ -16,13 +17,13 @@
 namespace qg::study {
 
 // The job's parameters and their defaults (the scene's keys, docs/reference/scenes.md): the gas
-// command's (GasOptions) and the compress command's (md::CompressSettings, md::Settings), but for
-// mu and zeta, which the scene sets for a frictionless, damped assembly.
+// command's (md::GasSettings) and the compress command's (md::CompressSettings, md::Settings),
+// but for mu and zeta, which the scene sets for a frictionless, damped assembly.
 struct SceneCompressSettings {
-  std::size_t grains = GasOptions{}.grains;
-  std::uint64_t seed = GasOptions{}.seed;
-  double solid_fraction = GasOptions{}.solid_fraction;  // of the gas
-  SizeDistribution sizes = SizeDistribution::monodisperse(GasOptions::default_diameter);
+  std::size_t grains = md::GasSettings{}.grains;
+  std::uint64_t seed = md::GasSettings{}.seed;
+  double solid_fraction = md::GasSettings{}.solid_fraction;  // of the gas
+  SizeDistribution sizes = SizeDistribution::monodisperse(md::GasSettings{}.diameter);
   double pressure = md::CompressSettings{}.pressure;    // Pa
   double mu = 0;                // friction during the compression (< 0: the gas's own)
   double zeta = 0.7;            // normal damping, fraction of critical (< 0: the gas's own)
