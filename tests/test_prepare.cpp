@@ -59,7 +59,6 @@ md::PrepareSettings small_a(std::uint64_t seed, const std::string& dir) {
   o.grains = 150;
   o.pressures = {100e3};
   o.seed = seed;
-  o.md.control_inertia = 1e-2;
   o.out_dir = temp_dir(dir);
   return o;
 }

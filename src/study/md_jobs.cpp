@@ -226,7 +226,6 @@ PrepareJobResult run_prepare(const PrepareOptions& opt, const Hooks& hooks) {
     o.on_stage = [&](const md::PrepareStage& s) { hooks.on_progress(events::prepare_stage(s)); };
     o.on_progress = [&](const md::Progress& p) { hooks.on_progress(events::md_progress("prepare", p)); };
   }
-  o.md.control_inertia = 1e-2;  // the assembly's rate cap (compressions settle at kSettleInertia)
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   if (ec || !fs::is_directory(opt.out)) throw Error("--out: cannot create directory '" + opt.out + "'");

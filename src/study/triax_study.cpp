@@ -72,7 +72,6 @@ std::string ensure_state(const TriaxStudySettings& s, const TriaxRun& run, const
     o.on_stage = [&](const md::PrepareStage& st) { hooks.on_progress(events::prepare_stage(st)); };
     o.on_progress = [&](const md::Progress& p) { hooks.on_progress(events::md_progress("prepare", p)); };
   }
-  o.md.control_inertia = 1e-2;
   o.max_steps = s.prepare_max_steps;
   try {
     o.pressures = ladder_to(s.ladder, run.pressure);

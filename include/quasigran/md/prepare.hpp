@@ -34,6 +34,14 @@ struct PrepareStage {
 // "prepare A seed 1: compressing to 10000 Pa (mu = 0)" (no newline).
 std::string format_prepare_stage(const PrepareStage& s);
 
+// The MD settings of the assembly: Settings{} with the rate cap at I = 1e-2 while the pressure is
+// far from its target (the compressions settle at kSettleInertia, compress.hpp).
+inline Settings assembly_md_settings() {
+  Settings s;
+  s.control_inertia = 1e-2;
+  return s;
+}
+
 struct PrepareSettings {
   char protocol = 'A';                  // 'A' or 'C'
   std::size_t grains = 4000;
@@ -45,7 +53,7 @@ struct PrepareSettings {
   double gas_solid_fraction = GasSettings{}.solid_fraction;  // protocol A's starting gas
   double mixing_dilation = 1.005;       // protocol C: homothetic dilation of the A state
   double collisions_per_grain = 50;     // protocol C: mixing length
-  Settings md;                          // control gain, rate cap, time step rule
+  Settings md = assembly_md_settings();  // control gain, rate cap, time step rule
   long max_steps = 3'000'000;           // per compression stage
   std::string out_dir = ".";
   const std::atomic<bool>* stop_requested = nullptr;
