@@ -482,6 +482,10 @@ void rebase(Base& b, const State& relaxed) {
   net.volume = s.cell.volume();
 }
 
+// A crossing's first relaxation stops at this force and torque (a^2 P, a^3 P): half the SPEC's
+// tolerance; its retries (cross_by_relaxation) go tighter.
+constexpr double kRelaxForceTol = 0.5e-4;
+
 struct Relaxation {
   bool converged = false;
   // Not converged to its tolerance, but at rest by the first try's (a tighter try ran out of MD
@@ -507,11 +511,11 @@ State affinely_loaded(const Base& b, double e1, double a, double P) {
   return moved.state;
 }
 
-// Crosses a local instability as MD NCC does (PathSettings::relax_steps): the axial strain
-// increment e1 applied affinely to the last accepted state (affinely_loaded), then MD on the
-// network's own contacts (no contact creation; rattlers, outside the network, feel nothing) at
-// fixed axial strain, the lateral stresses held at P, until every grain is in equilibrium. The
-// base follows on success.
+// Crosses a local instability as MD NCC does (PathSettings::relax_steps): MD on the network's own
+// contacts (no contact creation; rattlers, outside the network, feel nothing) applies the axial
+// strain increment e1 through the strain rate (relax_inertia > 0; else at once, affinely_loaded),
+// then relaxes at fixed axial strain, the lateral stresses held at P, until every grain is in
+// equilibrium. The base follows where the state is usable.
 Relaxation relax_across(Base& b, double e1, double P, double a, const PathSettings& set, double force_tol) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool gradual = set.relax_inertia > 0;
@@ -530,8 +534,7 @@ Relaxation relax_across(Base& b, double e1, double P, double a, const PathSettin
   out.converged = r.info.ok();
   out.steps = r.info.iterations;
   out.report = r.report;
-  const double first_tol = 0.5e-4;  // cross_by_relaxation's first try
-  out.usable = out.converged || (r.report.force < first_tol && r.report.torque < first_tol &&
+  out.usable = out.converged || (r.report.force < kRelaxForceTol && r.report.torque < kRelaxForceTol &&
                                  r.report.stress < r.report.stress_tol);
   if (out.usable) rebase(b, r.state);
 
@@ -622,7 +625,7 @@ Crossing cross_by_relaxation(Base& b, double e1, Loading l, const PathSettings& 
   // Attempts: the strain crossed, then the same state relaxed further (a tenth of the force
   // tolerance), then the strain crossed again (the snap not finished), relaxed further again.
   const double strains[4] = {e1, 0, e1, 0};
-  const double tolerances[4] = {0.5e-4, 0.5e-5, 0.5e-5, 0.5e-6};  // from half the SPEC tolerance
+  const double tolerances[4] = {kRelaxForceTol, kRelaxForceTol / 10, kRelaxForceTol / 10, kRelaxForceTol / 100};
   for (int attempt = 0; attempt < 4; ++attempt) {
     const Relaxation rx = cross_once(b, strains[attempt], P, a, set, tolerances[attempt], out);
     out.relax_md_steps += rx.steps;
@@ -1066,7 +1069,7 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
   if (cr.md_failed) {
     // Lateral stresses off by half of P (md triax's sample_lost criterion) past the peak: the
     // network came apart, its limit load is the peak; otherwise the relaxation just did not settle.
-    const bool lost = cr.report.stress >= 0.5 && q_ < out_.q_peak;
+    const bool lost = cr.report.stress >= md::TriaxialSettings{}.lost_stress_error && q_ < out_.q_peak;
     // Within the SPEC's equilibrium tolerance but not at rest by the crossing's after the whole MD
     // budget: the network creeps at fixed strain (MD NCC flows there); no static equilibrium is
     // near, the end of the fixed network's quasistatic path.
