@@ -12,7 +12,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <vector>
 
 using namespace qg;
@@ -409,6 +412,37 @@ TEST(StaticsPath, SnapThroughsAreCrossedByTheEnergyMinimizerAndEveryIncrementVer
   EXPECT_GT(on.energy_crossings, 0);
   EXPECT_EQ(on.relax_md_steps > 0, on.relaxations > 0);
   c.expect_crossed(on);
+}
+
+// A stop request raised while the path runs (here by another thread, as the CLI's signal
+// handler does) is polled inside the increments too (Newton, continuation, the MD of a
+// crossing): the path ends "stopped", and its final state is exactly the last accepted
+// increment's, not a crossing's half-relaxed state (the same path run to that increment count
+// ends on the same state, bit for bit).
+TEST(StaticsPath, StopRequestEndsThePathAtTheLastAcceptedIncrement) {
+  SnapCase c;
+  c.set.max_increments = 1000;
+  std::atomic<bool> stop{false};
+  c.set.stop_requested = &stop;
+  std::thread raiser([&stop] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    stop = true;
+  });
+  const PathResult stopped = run_path(c.s, c.set);
+  raiser.join();
+  ASSERT_EQ(stopped.end, PathEnd::Stopped) << stopped.info.message;
+  EXPECT_EQ(stopped.info.message, "stop requested");
+  for (std::size_t k = 1; k < stopped.records.size(); ++k) EXPECT_LT(stopped.records[k].residual, 1e-6);
+  c.set.stop_requested = nullptr;
+  c.set.max_increments = static_cast<int>(stopped.records.size()) - 1;
+  const PathResult same = run_path(c.s, c.set);
+  ASSERT_EQ(same.records.size(), stopped.records.size()) << same.info.message;
+  ASSERT_EQ(same.final_state.grains.size(), stopped.final_state.grains.size());
+  for (std::size_t g = 0; g < same.final_state.grains.size(); ++g)
+    ASSERT_EQ(same.final_state.grains.x[g], stopped.final_state.grains.x[g]) << "grain " << g;
+  EXPECT_EQ(same.final_state.cell.L, stopped.final_state.cell.L);
+  std::printf("stopped after %zu accepted increments, %d relaxations\n", stopped.records.size() - 1,
+              stopped.relaxations);
 }
 
 // MD NCC's triaxial test of `s` at I = 1e-5 to `strain_max` (rows every `record_strain`; 0: the

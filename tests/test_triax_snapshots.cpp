@@ -9,10 +9,13 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <sstream>
 #include <string>
 #include <unistd.h>
@@ -143,6 +146,29 @@ TEST(TriaxSnapshots, RoundTripAndRelaxedCopy) {
 // The command line: --state-at-reversal and --save-states-* write the files and their index; the
 // reversal state's stress is the CSV row's at the reversal; --relax-saved-states adds copies the
 // static solver accepts.
+// A stop request ends a relaxation where MD is: before a step when it is raised first (the cell
+// untouched, the strain not applied), and at its next 50-step check when it is raised during a
+// relaxation that would not end otherwise (force tolerance 0, a budget of 1e12 steps).
+TEST(TriaxSnapshots, RelaxationEndsOnAStopRequest) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/A-1-100000.state");
+  const double P = 1e5;
+  std::atomic<bool> stop{true};
+  const md::RelaxResult before = md::relax_at_fixed_axial_strain(s, P, 1000000, {}, 0.5e-4, 1e-4, 1e-5, &stop);
+  EXPECT_EQ(before.info.status, Status::Stopped) << before.info.message;
+  EXPECT_EQ(before.info.iterations, 0);
+  EXPECT_EQ(before.state.cell.L[0], s.cell.L[0]);
+  stop = false;
+  std::thread raiser([&stop] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    stop = true;
+  });
+  const md::RelaxResult during = md::relax_at_fixed_axial_strain(s, P, 1000000000000L, {}, 0.0, 0.0, 1e-5, &stop);
+  raiser.join();
+  EXPECT_EQ(during.info.status, Status::Stopped) << during.info.message;
+  EXPECT_EQ(during.info.iterations % 50, 0);
+  EXPECT_NE(during.info.message.find("stop requested"), std::string::npos) << during.info.message;
+}
+
 TEST(TriaxSnapshots, CommandLineWritesStatesAndIndex) {
   const fs::path dir = fs::temp_directory_path() / ("qg-snapcli-" + std::to_string(::getpid()));
   fs::remove_all(dir);

@@ -303,13 +303,14 @@ TriaxialResult run_triaxial(State& state, const TriaxialSettings& o, Settings se
 
 namespace {
 // Applies the axial strain `strain` through the strain rate at the inertia number `inertia`
-// (axis 1's rate from then on 0); returns the MD steps run, at most max_steps.
+// (axis 1's rate from then on 0); returns the MD steps run, at most max_steps, fewer when `stop`
+// is raised.
 long apply_axial_strain(Engine& engine, const State& s, double pressure, double strain, double inertia,
-                        long max_steps, long chunk) {
+                        long max_steps, long chunk, const std::atomic<bool>* stop) {
   const double rate = inertia / engine.inertial_time(pressure);
   const double L0 = s.cell.L[0];
   long steps = 0;
-  while (steps < max_steps) {
+  while (steps < max_steps && !(stop && *stop)) {
     const double left = std::abs(strain) - std::abs((L0 - s.cell.L[0]) / L0);
     if (left <= 0) break;
     const long n = std::min(chunk, max_steps - steps);
@@ -326,7 +327,8 @@ long apply_axial_strain(Engine& engine, const State& s, double pressure, double 
 }  // namespace
 
 RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps, Settings settings,
-                                        double force_tol, double strain, double inertia) {
+                                        double force_tol, double strain, double inertia,
+                                        const std::atomic<bool>* stop) {
   if (!(pressure > 0)) throw Error("relax: the lateral stress must be positive");
   if (strain != 0 && !(inertia > 0)) throw Error("relax: the loading's inertia number must be positive");
   const auto start = std::chrono::steady_clock::now();
@@ -340,8 +342,12 @@ RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, 
   settings.pressure_scale = pressure;
   Engine engine(s, settings);
   constexpr long kCheck = 50;
-  if (strain != 0) steps = apply_axial_strain(engine, s, pressure, strain, inertia, max_steps, kCheck);
+  if (strain != 0) steps = apply_axial_strain(engine, s, pressure, strain, inertia, max_steps, kCheck, stop);
   while (true) {
+    if (stop && *stop) {
+      out.info.status = Status::Stopped;
+      break;
+    }
     out.report = engine.equilibrium();
     const auto& r = out.report;
     if (r.force < force_tol && r.torque < force_tol && r.stress < r.stress_tol) {
@@ -355,7 +361,9 @@ RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, 
   }
   engine.write_back();
   out.info.iterations = steps;
-  out.info.message = out.info.ok() ? "at rest" : "not at rest after " + std::to_string(steps) + " steps";
+  out.info.message = out.info.ok()                          ? "at rest"
+                     : out.info.status == Status::Stopped ? "stop requested after " + std::to_string(steps) + " steps"
+                                                          : "not at rest after " + std::to_string(steps) + " steps";
   out.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

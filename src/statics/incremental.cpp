@@ -267,9 +267,12 @@ Eigen::VectorXd residual_scale(const Network& net, double a, double P) {
 
 struct NewtonOutcome {
   bool converged = false, singular = false;
+  bool stopped = false;  // PathSettings::stop_requested was raised: the increment was abandoned
   int iterations = 0;
   Trial trial;
 };
+
+bool stop_raised(const PathSettings& set) { return set.stop_requested && *set.stop_requested; }
 
 // Exact solve of the consistent tangent, for when GMRES fails even with a fresh factor (a tangent
 // far from its symmetric part, near a mechanism): UMFPACK LU.
@@ -335,6 +338,10 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
   Trial best = t;                         // lowest max residual seen (the convergence test's norm)
   for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance && delta <= 1e4; ++it) {
     if (history.size() > 25 && t.merit > 0.5 * history[history.size() - 26]) break;
+    if (stop_raised(set)) {
+      res.stopped = true;
+      return;
+    }
     ++ws.continuation_iterations;
     Eigen::VectorXd step;
     LinearSolveInfo li;
@@ -382,6 +389,10 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
       res.converged = true;
       break;
     }
+    if (stop_raised(set)) {
+      res.stopped = true;
+      break;
+    }
     res.iterations = it + 1;
     ++ws.newton_iterations;
     Eigen::VectorXd step;
@@ -411,9 +422,14 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
   }
   res.trial = std::move(t);
   // Newton stalled or ran out of iterations (slow descent at lambda ~ 1/8 is the same soft mode).
-  if (!res.converged && !res.singular && res.trial.scaled >= set.stall_tolerance && set.continuation_iterations > 0) {
+  if (!res.converged && !res.singular && !res.stopped && res.trial.scaled >= set.stall_tolerance &&
+      set.continuation_iterations > 0) {
     continuation(b, load, set, a, P, ws, res);
     res.converged = res.trial.scaled < set.tolerance;
+  }
+  if (res.stopped) {
+    res.converged = false;
+    return res;
   }
   if (!res.converged && res.trial.scaled < set.stall_tolerance) res.converged = true;
   return res;
@@ -488,6 +504,7 @@ constexpr double kRelaxForceTol = 0.5e-4;
 
 struct Relaxation {
   bool converged = false;
+  bool stopped = false;       // PathSettings::stop_requested raised during MD: the base did not move
   // Not converged to its tolerance, but at rest by the first try's (a tighter try ran out of MD
   // steps on a creeping soft mode): the base moved there, and Newton may still finish it.
   bool usable = false;
@@ -529,12 +546,13 @@ Relaxation relax_across(Base& b, double e1, double P, double a, const PathSettin
   md::Settings ms;
   ms.ncc = true;
   const md::RelaxResult r = md::relax_at_fixed_axial_strain(s, P, set.relax_steps, ms, force_tol,
-                                                            gradual ? e1 : 0.0, set.relax_inertia);
+                                                            gradual ? e1 : 0.0, set.relax_inertia, set.stop_requested);
   Relaxation out;
   out.converged = r.info.ok();
+  out.stopped = r.info.status == Status::Stopped;
   out.steps = r.info.iterations;
   out.report = r.report;
-  out.usable = out.converged || (r.report.force < kRelaxForceTol && r.report.torque < kRelaxForceTol &&
+  out.usable = out.converged || (!out.stopped && r.report.force < kRelaxForceTol && r.report.torque < kRelaxForceTol &&
                                  r.report.stress < r.report.stress_tol);
   if (out.usable) rebase(b, r.state);
 
@@ -609,6 +627,7 @@ int new_rattlers(const Base& b) {
 
 struct Crossing {
   bool md_failed = false;
+  bool stopped = false;  // PathSettings::stop_requested raised: the crossing was abandoned
   long steps = 0;
   md::EquilibriumReport report;  // where MD stopped, when it failed
   NewtonOutcome nw;
@@ -616,10 +635,12 @@ struct Crossing {
 
 // An increment across a snap-through (PathSettings::relax_steps): the strain e1 crossed by MD
 // relaxation (relax_across), then Newton at zero further strain from the relaxed state. Where
-// Newton cannot finish from there, MD goes on (below).
-Crossing cross_by_relaxation(Base& b, double e1, Loading l, const PathSettings& set, double a, double P,
+// Newton cannot finish from there, MD goes on (below). The base moves to the relaxed state only
+// when the crossing succeeds: else it stays the last accepted increment's.
+Crossing cross_by_relaxation(Base& base, double e1, Loading l, const PathSettings& set, double a, double P,
                              Workspace& ws, PathResult& out) {
   Crossing c;
+  Base b = base;
   l.e1 = 0;
   ++out.relaxations;
   // Attempts: the strain crossed, then the same state relaxed further (a tenth of the force
@@ -631,21 +652,29 @@ Crossing cross_by_relaxation(Base& b, double e1, Loading l, const PathSettings& 
     out.relax_md_steps += rx.steps;
     out.relax_seconds += rx.seconds;
     c.steps += rx.steps;
+    if (rx.stopped) {
+      c.stopped = true;
+      return c;
+    }
     if (!rx.usable || (attempt == 0 && !rx.converged)) {
       c.md_failed = true;
       c.report = rx.report;
       return c;
     }
     c.nw = newton(b, l, set, a, P, Eigen::VectorXd(), ws);
+    if (c.nw.stopped) {
+      c.stopped = true;
+      return c;
+    }
     if (c.nw.converged || !rx.converged) break;  // MD can relax no further within its budget
   }
-  if (c.nw.converged) return c;
   // A relaxed state Newton could not finish (a soft mode still creeping) but in equilibrium by
   // the SPEC's criteria with a margin: accepted there, and verified like any other increment.
-  if (c.nw.trial.scaled < 0.5 * set.verify_tol) {
+  if (!c.nw.converged && c.nw.trial.scaled < 0.5 * set.verify_tol) {
     c.nw.converged = true;
     ++out.accepted_at_spec_tolerance;
   }
+  if (c.nw.converged) base = std::move(b);
   return c;
 }
 
@@ -912,9 +941,8 @@ class PathRunner {
   PathResult run(std::clock_t c0) {
     out_.end = PathEnd::MaxIncrements;
     for (int inc = 0; inc < set_.max_increments; ++inc) {
-      if (set_.stop_requested && *set_.stop_requested) {
-        out_.end = PathEnd::Stopped;
-        out_.info.message = "stop requested";
+      if (stop_raised(set_)) {
+        stopped();
         break;
       }
       const Outcome o = increment();
@@ -937,6 +965,13 @@ class PathRunner {
   bool limit_reached(double q_before, long relax_md_steps);
   void turn();
   void report_progress();
+  // The end on a stop request, polled between increments and inside them (Newton, continuation,
+  // MD relaxations): the increment under way is abandoned, the path ends at the last accepted one.
+  Outcome stopped() {
+    out_.end = PathEnd::Stopped;
+    out_.info.message = "stop requested";
+    return Outcome::End;
+  }
   PathResult finish(std::clock_t c0);
 
   const PathSettings& set_;
@@ -1017,6 +1052,7 @@ Outcome PathRunner::increment() {
   const Target tg = next_target();
   Loading l = tg.load;
   NewtonOutcome nw = solver_->solve(l, predictor(l));
+  if (nw.stopped) return stopped();
   const bool may_relax = by_strain() && set_.relax_steps > 0;
   // Right after a snap, the next increment is tried once before MD crosses it: snaps come in
   // series on a softening network, and halving there only costs Newton iterations.
@@ -1066,6 +1102,10 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
   const double e_cap = last_smooth_e1_ > 0 ? std::min(last_smooth_e1_, e_first) : e_first;
   const double e_relax = std::copysign(std::min(std::abs(l.e1), e_cap), l.e1);
   const Crossing cr = solver_->cross(e_relax, l, out_);
+  if (cr.stopped) {
+    stopped();
+    return false;
+  }
   if (cr.md_failed) {
     // Lateral stresses off by half of P (md triax's sample_lost criterion) past the peak: the
     // network came apart, its limit load is the peak; otherwise the relaxation just did not settle.

@@ -132,7 +132,8 @@ TriaxialResult run_triaxial(State& state, const TriaxialSettings& options, Setti
 // are below `force_tol` (in a^2 P, a^3 P) and the lateral stresses within 1e-4 P of `pressure`
 // (the SPEC §3 criteria without the kinetic one), or `max_steps`. The snapshot is not touched.
 // info: Success (at rest by those criteria) or BudgetExhausted (max_steps run), its message,
-// iterations = MD steps run, seconds = wall time.
+// iterations = MD steps run, seconds = wall time; Stopped when `stop` was raised (polled every
+// 50 steps: the state is where MD was then).
 struct RelaxResult {
   State state;
   SolverInfo info;
@@ -143,7 +144,8 @@ struct RelaxResult {
 // stresses held; the relaxation at fixed axial strain follows. Its steps count in max_steps.
 RelaxResult relax_at_fixed_axial_strain(const State& snapshot, double pressure, long max_steps,
                                         Settings settings = {}, double force_tol = 0.5e-4,
-                                        double strain = 0.0, double inertia = 1e-5);
+                                        double strain = 0.0, double inertia = 1e-5,
+                                        const std::atomic<bool>* stop = nullptr);
 
 // Least-squares slope of q against eps_a from the start of `branch` over |q - q_0| <= window * P:
 // the tangent modulus at the start of a branch (the initial Young modulus for branch 0).
