@@ -159,16 +159,19 @@ void write_setup(std::ostream& o, const Numbers& n, double damp, bool tsuji) {
   o <<        "variable        phi equal mass(all)/(" << num(m.density) << "*vol)\n"
        "compute         erot all erotate/sphere/atom\ncompute         erotsum all reduce sum c_erot\n"
        "# Stresses (SPEC section 3, compression positive): the pair virial plus the kinetic part of the\n"
-       "# velocities relative to the affine field (v_v?_fluct; the triaxial stage redefines them). fix\n"
-       "# ave/time makes LAMMPS tally the virial on every step, so that any variable may read it.\n"
+       "# velocities relative to the affine field, sum m v_fluct (x) v_fluct (v_k?: here the velocities\n"
+       "# themselves, by compute temp; the triaxial stage redefines them). fix ave/time makes LAMMPS\n"
+       "# tally the virial on every step, so that any variable may read it.\n"
        "compute         pvir all pressure NULL virial\n"
        "fix             pavg all ave/time 1 1 1 c_pvir[1] c_pvir[2] c_pvir[3]\n"
        "variable        vx_fluct atom vx\nvariable        vy_fluct atom vy\nvariable        vz_fluct atom vz\n"
        "variable        kxx atom mass*v_vx_fluct^2\nvariable        kyy atom mass*v_vy_fluct^2\n"
-       "variable        kzz atom mass*v_vz_fluct^2\ncompute         kin all reduce sum v_kxx v_kyy v_kzz\n"
-       "variable        s1 equal c_pvir[1]+c_kin[1]/vol\nvariable        s2 equal c_pvir[2]+c_kin[2]/vol\n"
-       "variable        s3 equal c_pvir[3]+c_kin[3]/vol\n"
-       "variable        ekin equal 0.5*(c_kin[1]+c_kin[2]+c_kin[3])+c_erotsum\n\n";
+       "variable        kzz atom mass*v_vz_fluct^2\n"
+       "compute         kin all temp\n"
+       "variable        kx equal c_kin[1]\nvariable        ky equal c_kin[2]\nvariable        kz equal c_kin[3]\n"
+       "variable        s1 equal c_pvir[1]+v_kx/vol\nvariable        s2 equal c_pvir[2]+v_ky/vol\n"
+       "variable        s3 equal c_pvir[3]+v_kz/vol\n"
+       "variable        ekin equal 0.5*(v_kx+v_ky+v_kz)+c_erotsum\n\n";
 }
 
 // SPEC section 3 equilibrium, as md::Engine::equilibrium measures it (the net force here includes
@@ -180,7 +183,7 @@ void write_equilibrium_test(std::ostream& o) {
        "compute         fmax all reduce max v_fmag v_tmag\n"
        "variable        erot2 atom c_erot*(c_cnt>=2)\ncompute         erot2sum all reduce sum v_erot2\n"
        "variable        ferr equal c_fmax[1]/(v_a^2*v_P)\nvariable        terr equal c_fmax[2]/(v_a^3*v_P)\n"
-       "variable        kerr equal (0.5*(c_kin[1]+c_kin[2]+c_kin[3])+c_erot2sum)/atoms/(v_P*v_a^3)\n"
+       "variable        kerr equal (0.5*(v_kx+v_ky+v_kz)+c_erot2sum)/atoms/(v_P*v_a^3)\n"
        // (this LAMMPS has no two-argument max(): max(x, y) = (x + y + |x - y|)/2)
        "variable        serr12 equal 0.5*(abs(v_s1-v_P)+abs(v_s2-v_P)+abs(abs(v_s1-v_P)-abs(v_s2-v_P)))/v_P\n"
        "variable        serr3 equal abs(v_s3-v_P)/v_P\n"
@@ -259,6 +262,26 @@ void write_triax_control(std::ostream& o, const Numbers& n) {
   o << "variable        vx_fluct atom vx+v_rate1*(x-0.5*(xlo+xhi))\n"
        "variable        vy_fluct atom vy+f_rate2_last*(y-0.5*(ylo+yhi))\n"
        "variable        vz_fluct atom vz+f_rate3_last*(z-0.5*(zlo+zhi))\n";
+  // The kinetic tensor of these velocities: kfl (atom-style variables) for the first step, then
+  // compute temp/deform (write_triax_run).
+  o << "compute         kfl all reduce sum v_kxx v_kyy v_kzz\ncompute         kdef all temp/deform\n"
+       "variable        kx equal c_kfl[1]\nvariable        ky equal c_kfl[2]\nvariable        kz equal c_kfl[3]\n";
+}
+
+// The triaxial run. After its first step the kinetic tensor comes from compute temp/deform, which
+// subtracts the same streaming field (fix deform's box rates, symmetric about the centre) in
+// compiled code: the atom-style variables cost 1.8 times the rest of a 4000-grain step
+// (docs/lammps.md). temp/deform reads the rates fix deform sets at the end of each step, and a
+// run's initialization zeroes them: hence the first step with the variables, the rest as a
+// continuation without initialization (pre no), and the variables again for write_final's run 0.
+// Both runs name the test's first and last steps (start, stop), from which fix deform's trate
+// measures its time: a second run would otherwise restart the exponential from its own start.
+void write_triax_run(std::ostream& o, long steps) {
+  const std::string span = " start ${step0} stop $(v_step0+" + std::to_string(steps) + ")";
+  o << "run             1" << span << "\n";
+  if (steps <= 1) return;
+  o << "variable        kx equal c_kdef[1]\nvariable        ky equal c_kdef[2]\nvariable        kz equal c_kdef[3]\n"
+    << "run             " << steps - 1 << span << " pre no\n";
 }
 
 void write_triax_cell(std::ostream& o, const Numbers& n) {
@@ -302,8 +325,10 @@ void write_final(std::ostream& o, const std::string& job, bool periodic_dumps, c
   o << "dump            final_atoms all custom 1 ${dir}/final.atoms.dump " << atom_columns << '\n'
     << "dump_modify     final_atoms sort id format float %.17g time yes\n"
     << "dump            final_contacts all local 1 ${dir}/final.contacts.dump " << kContactColumns << '\n'
-    << "dump_modify     final_contacts format float %.17g\n"
-    << "run             0 post no\n";
+    << "dump_modify     final_contacts format float %.17g\n";
+  if (job == "triax")  // the run's initialization zeroes fix deform's rates, which kdef reads
+    o << "variable        kx equal c_kfl[1]\nvariable        ky equal c_kfl[2]\nvariable        kz equal c_kfl[3]\n";
+  o << "run             0 post no\n";
   o << "print           \"" << kRow << "\" append ${dir}/" << job << ".csv screen no\n";
 }
 
@@ -347,7 +372,8 @@ std::string script_text(const State& state, const LammpsJobSettings& opt, const 
     write_outputs(o, name, n.record_steps, opt.dump_every, state.time, atom_columns);
     write_triax_cell(o, n);
   }
-  o << "run             " << n.steps << "\n";
+  if (compress) o << "run             " << n.steps << "\n";
+  else write_triax_run(o, n.steps);
   write_final(o, name, opt.dump_every > 0, atom_columns);
   o << "print           \"steps $(step) equilibrium ${done} eps_a ${eps_a} eps_v ${eps_v} q_over_P ${q_over_P} z ${z} "
        "solid_fraction ${phi}"
