@@ -445,6 +445,26 @@ TEST(StaticsPath, StopRequestEndsThePathAtTheLastAcceptedIncrement) {
               stopped.relaxations);
 }
 
+// Where a crossing's MD ran out of steps, what MD left decides the end: lateral stresses lost past
+// the peak is the network lost (its limit load the peak); at rest within the SPEC's 1e-4 but not
+// within the crossing's tighter tolerance, after a peak, the network creeps (a limit load: the
+// bidisperse C state of docs/static-solver.md ended so, max force 9.6e-5); anything else is no
+// equilibrium.
+TEST(StaticsPath, FailedCrossingEndsByWhatMdLeft) {
+  const double tol = 1e-4;
+  EXPECT_EQ(failed_crossing_end(0, 0, 1.0, 0.043, 0.066, tol), PathEnd::NetworkLost);
+  EXPECT_EQ(failed_crossing_end(0, 0, 0.5, 0.043, 0.066, tol), PathEnd::NetworkLost);
+  EXPECT_EQ(failed_crossing_end(0, 0, 0.49, 0.043, 0.066, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(0, 0, 1.0, 0.066, 0.066, tol), PathEnd::NoEquilibrium);  // at the peak: no drop yet
+  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 2e-5, 0.2289, 0.2289, tol), PathEnd::LimitLoad);
+  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 2e-5, 0.2200, 0.2289, tol), PathEnd::LimitLoad);
+  EXPECT_EQ(failed_crossing_end(1.2e-4, 3e-5, 2e-5, 0.2289, 0.2289, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(9.6e-5, 1.2e-4, 2e-5, 0.2289, 0.2289, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 1.2e-4, 0.2289, 0.2289, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(5e-5, 5e-5, 5e-5, 0, 0, tol), PathEnd::NoEquilibrium);  // no peak yet
+  EXPECT_EQ(failed_crossing_end(5e-5, 5e-5, 5e-5, 0.1, 0.1, 1e-5), PathEnd::NoEquilibrium);  // a tighter check
+}
+
 // MD NCC's triaxial test of `s` at I = 1e-5 to `strain_max` (rows every `record_strain`; 0: the
 // default).
 md::TriaxialResult md_ncc(State s, double strain_max, double record_strain = 0) {

@@ -42,6 +42,16 @@ const char* to_string(PathEnd e) {
   return "?";
 }
 
+PathEnd failed_crossing_end(double force, double torque, double stress, double q, double q_peak, double verify_tol) {
+  // Lateral stresses off by half of P past the peak: the network came apart, its limit load is
+  // the peak. Within the SPEC's equilibrium tolerance but not at rest by the crossing's after the
+  // whole MD budget: the network creeps at fixed strain, the end of the fixed network's
+  // quasistatic path. Otherwise the relaxation just did not settle.
+  if (stress >= md::TriaxialSettings{}.lost_stress_error && q < q_peak) return PathEnd::NetworkLost;
+  if (force < verify_tol && torque < verify_tol && stress < verify_tol && q_peak > 0) return PathEnd::LimitLoad;
+  return PathEnd::NoEquilibrium;
+}
+
 Status to_status(PathEnd e) {
   switch (e) {
     case PathEnd::ReachedQmax:
@@ -848,8 +858,12 @@ class IncrementSolver {
     return evaluate(b_, Eigen::VectorXd::Zero(b_.net.dofs.size()), load, a_, P_);
   }
 
-  NewtonOutcome solve(const Loading& l, const Eigen::VectorXd& guess) {
-    return newton(b_, l, set_, a_, P_, guess, *ws_);
+  // continuation false: Newton alone (the try of an increment right after a snap, PathRunner::increment).
+  NewtonOutcome solve(const Loading& l, const Eigen::VectorXd& guess, bool continuation = true) {
+    if (continuation) return newton(b_, l, set_, a_, P_, guess, *ws_);
+    PathSettings newton_only = set_;
+    newton_only.continuation_iterations = 0;
+    return newton(b_, l, newton_only, a_, P_, guess, *ws_);
   }
 
   int rattlers() const { return new_rattlers(b_); }
@@ -1051,11 +1065,14 @@ Eigen::VectorXd PathRunner::predictor(const Loading& l) const {
 Outcome PathRunner::increment() {
   const Target tg = next_target();
   Loading l = tg.load;
-  NewtonOutcome nw = solver_->solve(l, predictor(l));
-  if (nw.stopped) return stopped();
   const bool may_relax = by_strain() && set_.relax_steps > 0;
-  // Right after a snap, the next increment is tried once before MD crosses it: snaps come in
-  // series on a softening network, and halving there only costs Newton iterations.
+  // Right after a snap, the next increment is tried once, by Newton alone, before MD crosses it:
+  // snaps come in series on a softening network, and halving there, or the pseudo-transient
+  // continuation, only costs iterations (the continuation fails on most such tries: on C-1-10000
+  // skipping it there saves 20% of the path's CPU for the same limit load; docs/static-solver.md).
+  const bool after_snap = may_relax && last_relaxed_;
+  NewtonOutcome nw = solver_->solve(l, predictor(l), !after_snap);
+  if (nw.stopped) return stopped();
   const int relax_after = last_relaxed_ ? 0 : set_.relax_after_halvings;
   const int halving_limit = may_relax ? std::min(set_.max_halvings, relax_after) : set_.max_halvings;
   long relax_md_steps = 0;
@@ -1107,15 +1124,9 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
     return false;
   }
   if (cr.md_failed) {
-    // Lateral stresses off by half of P (md triax's sample_lost criterion) past the peak: the
-    // network came apart, its limit load is the peak; otherwise the relaxation just did not settle.
-    const bool lost = cr.report.stress >= md::TriaxialSettings{}.lost_stress_error && q_ < out_.q_peak;
-    // Within the SPEC's equilibrium tolerance but not at rest by the crossing's after the whole MD
-    // budget: the network creeps at fixed strain (MD NCC flows there); no static equilibrium is
-    // near, the end of the fixed network's quasistatic path.
-    const bool creeps = !lost && cr.report.force < set_.verify_tol && cr.report.torque < set_.verify_tol &&
-                        cr.report.stress < set_.verify_tol && out_.q_peak > 0;
-    out_.end = lost ? PathEnd::NetworkLost : creeps ? PathEnd::LimitLoad : PathEnd::NoEquilibrium;
+    out_.end = failed_crossing_end(cr.report.force, cr.report.torque, cr.report.stress, q_, out_.q_peak,
+                                   set_.verify_tol);
+    const bool lost = out_.end == PathEnd::NetworkLost, creeps = out_.end == PathEnd::LimitLoad;
     char buf[500];
     if (creeps) {
       std::snprintf(buf, sizeof buf,

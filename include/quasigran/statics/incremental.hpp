@@ -138,6 +138,13 @@ const char* to_string(PathEnd e);
 // The path ended at the network's own limit (LimitLoad, NetworkLost): q_peak is its limit load.
 inline bool limit_end(PathEnd e) { return e == PathEnd::LimitLoad || e == PathEnd::NetworkLost; }
 Status to_status(PathEnd e);
+// The end of a path whose snap crossing ran out of MD steps before the network came to rest, at
+// q/P q after the peak q_peak (0: none yet), MD having left max force `force` (a^2 P), torque
+// (a^3 P) and lateral stress error `stress` (P): NetworkLost when the lateral stresses are lost
+// past the peak (stress >= md::TriaxialSettings::lost_stress_error, md triax's sample_lost);
+// LimitLoad when all three are inside the SPEC tolerance verify_tol after a peak (the network
+// creeps at fixed strain: no static equilibrium near, MD NCC flows there); else NoEquilibrium.
+PathEnd failed_crossing_end(double force, double torque, double stress, double q, double q_peak, double verify_tol);
 
 // Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the
 // network at the last accepted state (capacity.hpp), which tells the network's failure from the
