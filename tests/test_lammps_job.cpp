@@ -103,7 +103,16 @@ TEST(LammpsJob, TriaxScriptCarriesTheEngineNumbers) {
   EXPECT_NE(script.find("timestep        " + format_double(engine.dt())), std::string::npos);
   EXPECT_NE(script.find("x trate " + format_double(-job.rate)), std::string::npos);
   EXPECT_NE(script.find("run             5000"), std::string::npos);  // the settling stage
-  EXPECT_NE(script.find("run             " + std::to_string(job.steps)), std::string::npos);
+  // The triaxial steps: the first with the atom-style kinetic sums, the rest continued (pre no)
+  // with compute temp/deform, both on the test's own start and stop steps (fix deform's clock).
+  const std::string span = " start ${step0} stop $(v_step0+" + std::to_string(job.steps) + ")";
+  const std::size_t first = script.find("run             1" + span + "\n");
+  const std::size_t rest = script.find("run             " + std::to_string(job.steps - 1) + span + " pre no\n");
+  ASSERT_NE(first, std::string::npos);
+  ASSERT_NE(rest, std::string::npos);
+  const std::size_t kdef = script.find("variable        kx equal c_kdef[1]", first);
+  EXPECT_LT(kdef, rest);
+  EXPECT_NE(script.find("variable        kx equal c_kfl[1]", rest), std::string::npos);  // the final row
   EXPECT_NE(script.find("file ${dir}/triax.csv"), std::string::npos);
   EXPECT_NE(script.find("variable        dir index " + fs::absolute(dir).lexically_normal().string()),
             std::string::npos);
