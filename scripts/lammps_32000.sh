@@ -28,7 +28,8 @@ T lmpT32 mpi -in lmpT32/in.triax -log lmpT32/log.lammps -screen lmpT32/screen.tx
 "$Q" import-lammps lmpT32/final.atoms.dump --contacts lmpT32/final.contacts.dump --like C32.state --out T32-end.state
 T qgT32 "$Q" triax C32.state --inertia 1e-4 --zeta 0.7 --strain-max 2e-3 --out qgT32.csv 2> qgT32.log
 /usr/bin/python3 "$here/scripts/compare_lammps_triax.py" qgT32.csv lmpT32/triax.csv --at 1e-4,5e-4,1e-3,2e-3 | tee compare32.txt
-for s in C32 T32-end; do
-  T "moduli-$s" "$Q" moduli "$s.state" > "moduli-$s.txt"
-  T "indeterminacy-$s" "$Q" indeterminacy "$s.state" > "indeterminacy-$s.txt"
-done
+# The analyses of the LAMMPS-compressed state (the triaxial end state is a dynamic snapshot, not an
+# equilibrium: moduli refuses it). indeterminacy's boundary distance (a second QR) needs more than
+# 24 GB at this size: the counts only.
+T moduli-C32 "$Q" moduli C32.state > moduli-C32.txt
+T indeterminacy-C32 "$Q" indeterminacy C32.state --no-distance > indeterminacy-C32.txt
