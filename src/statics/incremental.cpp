@@ -377,8 +377,9 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
   if (t.scaled >= set.tolerance && best.scaled < t.scaled) t = std::move(best);
 }
 
+// with_continuation false: Newton alone, never the pseudo-transient continuation after it.
 NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set, double a, double P,
-                     const Eigen::VectorXd& guess, Workspace& ws) {
+                     const Eigen::VectorXd& guess, Workspace& ws, bool with_continuation = true) {
   NewtonOutcome res;
   const DofLayout& d = b.net.dofs;
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(d.size());
@@ -432,7 +433,7 @@ NewtonOutcome newton(const Base& b, const Loading& load, const PathSettings& set
   }
   res.trial = std::move(t);
   // Newton stalled or ran out of iterations (slow descent at lambda ~ 1/8 is the same soft mode).
-  if (!res.converged && !res.singular && !res.stopped && res.trial.scaled >= set.stall_tolerance &&
+  if (with_continuation && !res.converged && !res.singular && !res.stopped && res.trial.scaled >= set.stall_tolerance &&
       set.continuation_iterations > 0) {
     continuation(b, load, set, a, P, ws, res);
     res.converged = res.trial.scaled < set.tolerance;
@@ -860,10 +861,7 @@ class IncrementSolver {
 
   // continuation false: Newton alone (the try of an increment right after a snap, PathRunner::increment).
   NewtonOutcome solve(const Loading& l, const Eigen::VectorXd& guess, bool continuation = true) {
-    if (continuation) return newton(b_, l, set_, a_, P_, guess, *ws_);
-    PathSettings newton_only = set_;
-    newton_only.continuation_iterations = 0;
-    return newton(b_, l, newton_only, a_, P_, guess, *ws_);
+    return newton(b_, l, set_, a_, P_, guess, *ws_, continuation);
   }
 
   int rattlers() const { return new_rattlers(b_); }
