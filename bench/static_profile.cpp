@@ -4,7 +4,7 @@
 // residual evaluations, verification, Newton and continuation iterations) and one line per
 // increment (iterations, halvings, GMRES iterations, factorizations, sliding contacts).
 // Usage: static_profile STATE Q_MAX DQ [adaptive=0|1] [amg=0|1]
-// (adaptive=1: PathSettings::adaptive_forcing on; amg=1: PathSettings::amg; run with
+// (adaptive=1: PathSettings::adaptive_forcing on; amg=1: PathSettings::preconditioner Amg, amg=0 Cholmod, else Auto; run with
 // OMP_NUM_THREADS=1)
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/incremental.hpp"
@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
       const auto eq = a.find('=');
       const std::string key = a.substr(0, eq), value = eq == std::string::npos ? "" : a.substr(eq + 1);
       if (key == "adaptive") set.adaptive_forcing = std::atoi(value.c_str()) != 0;
-      else if (key == "amg") set.amg = std::atoi(value.c_str()) != 0;
+      else if (key == "amg") set.preconditioner = std::atoi(value.c_str()) != 0 ? qg::statics::Preconditioner::Amg : qg::statics::Preconditioner::Cholmod;
       else throw std::runtime_error("unknown setting " + a);
     }
     const qg::statics::PathResult r = qg::statics::StaticPath(set).run(s);

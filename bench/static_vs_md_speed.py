@@ -11,7 +11,8 @@ which reads the state, runs and writes the files, as the CLI did), one thread
 machine inflates neither much.
 
     bench/static_vs_md_speed.py STATE --out DIR [--q-max 0.8] [--dq 0.4,0.2,...]
-        [--inertia 1e-3,...] [--figure docs/figures/speed_vs_error_NAME.png] [--module DIR]
+        [--inertia 1e-3,...] [--preconditioner auto|cholmod|amg]
+        [--figure docs/figures/speed_vs_error_NAME.png] [--module DIR]
 
 The module is build/python's (or --module DIR: a copy of it, which keeps a long study safe from
 rebuilds, or another build's, to compare two).
@@ -116,6 +117,9 @@ def main():
     ap.add_argument("--dq", default="0.4,0.2,0.1,0.05,0.025,0.0125")
     ap.add_argument("--inertia", default="1e-3,3e-4,1e-4,3e-5,1e-5")
     ap.add_argument("--zeta", type=float, default=0.7)
+    ap.add_argument("--preconditioner", default="auto", choices=["auto", "cholmod", "amg"],
+                    help="the static path's (quasigran static --preconditioner); runs are cached by name: "
+                         "give each choice its own --out")
     ap.add_argument("--figure", help="also write the figure here (docs/figures/speed_vs_error_NAME.png)")
     ap.add_argument("--module", default=os.path.join(ROOT, "build", "python"),
                     help="directory holding the Python package quasigran/ (default: build/python)")
@@ -141,7 +145,8 @@ def main():
             print(f"static dq {dq:g} ...", file=sys.stderr, flush=True)
             # the numbers as the CLI read them from "%g" words, so that the runs are the same
             timed(lambda progress: qg.static_path(args.state, q_max=float(f"{args.q_max:g}"), dq=float(f"{dq:g}"),
-                                                  out=out, progress=progress), log)
+                                                  preconditioner=args.preconditioner, out=out,
+                                                  progress=progress), log)
         cpu, wall, rc = read_time(log)
         summ = json.load(open(out[:-4] + ".json"))
         results.append({"method": "static", "param": dq, "cpu": cpu, "wall": wall, "rc": rc,

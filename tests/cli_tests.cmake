@@ -83,7 +83,7 @@ qg_cli_error(static_not_in_equilibrium "not in equilibrium: max net force" stati
 qg_cli_error(static_unknown_path "path" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --path oedometric --q-max 0.5)
 qg_cli_error(static_unload_above_qmax "unload-at" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max 0.5 --unload-at 0.7)
 qg_cli_error(static_dq_and_increments "--dq or --increments" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max 0.5 --dq 0.1 --increments 5)
-qg_cli_error(static_unknown_preconditioner "--preconditioner: must be cholmod or amg" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --preconditioner ilu)
+qg_cli_error(static_unknown_preconditioner "--preconditioner: must be auto, cholmod or amg" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --preconditioner ilu)
 qg_cli_error(static_unknown_crossing "--crossing: must be md or energy" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --crossing dynamic)
 qg_cli_error(static_negative_qmax "q-max" static ${PROJECT_SOURCE_DIR}/data/states/A-1-10000.state --q-max -1)
 add_test(NAME cli.static_vs_md_agreement

@@ -24,8 +24,9 @@ TEST(StaticsAmg, ThePathGivesTheSameIncrementsAsWithTheCholmodFactor) {
   PathSettings set;
   set.q_max = 0.4;
   set.dq = 0.1;
+  set.preconditioner = Preconditioner::Cholmod;
   const PathResult ref = StaticPath(set).run(s);
-  set.amg = true;
+  set.preconditioner = Preconditioner::Amg;
   const PathResult r = StaticPath(set).run(s);
   ASSERT_EQ(ref.end, PathEnd::ReachedQmax) << ref.info.message;
   ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
@@ -40,4 +41,19 @@ TEST(StaticsAmg, ThePathGivesTheSameIncrementsAsWithTheCholmodFactor) {
     EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
     EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
   }
+}
+
+// The default (Auto) keeps the CHOLMOD factor on a 500-grain network (predicted nnz(L) far below
+// TangentSolverSettings::amg_above_factor_nonzeros) and says which it used.
+TEST(StaticsAmg, AutoKeepsTheFactorOnASmallNetworkAndSaysSo) {
+  const State s = read_state(state_path("A-1-100000.state"));
+  PathSettings set;
+  set.q_max = 0.1;
+  set.dq = 0.1;
+  ASSERT_EQ(set.preconditioner, Preconditioner::Auto);
+  const PathResult r = StaticPath(set).run(s);
+  ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
+  EXPECT_EQ(r.preconditioner, Preconditioner::Cholmod);
+  EXPECT_GT(r.factor_nonzeros, 1e5);
+  EXPECT_LT(r.factor_nonzeros, 5e7);
 }

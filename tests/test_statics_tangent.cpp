@@ -134,8 +134,9 @@ TEST(StaticsTangent, FixedPatternAssemblyEqualsTheSparseProductAssembly) {
 
 namespace {
 
-// GMRES with the given preconditioner against a dense LU of the consistent tangent.
-void check_against_direct_solve(Preconditioner preconditioner) {
+// GMRES with the given preconditioner against a dense LU of the consistent tangent; `used`: the
+// one Auto must resolve to with that threshold.
+void check_against_direct_solve(Preconditioner preconditioner, Preconditioner used, double amg_above = 5e7) {
   const Network net = mixed_network();
   const TangentAssembler assembler(net);
   SparseMatrix exact, approx;
@@ -149,14 +150,16 @@ void check_against_direct_solve(Preconditioner preconditioner) {
   ts.max_iterations = 400;
   ts.restart = 200;
   ts.preconditioner = preconditioner;
+  ts.amg_above_factor_nonzeros = amg_above;
   TangentSolver solver(assembler.pattern(), scale, ts, d);
+  EXPECT_EQ(solver.preconditioner(), used);
   Eigen::VectorXd x;
   const LinearSolveInfo info = solver.solve(exact, approx, b, x);
   ASSERT_TRUE(info.converged) << info.relative_residual;
   EXPECT_TRUE(info.refactored);
   EXPECT_EQ(solver.factorizations(), 1);  // one factor, or one AMG hierarchy
-  // CHOLMOD's analysis exists only behind the CHOLMOD preconditioner.
-  EXPECT_EQ(solver.analysis().factor_nonzeros > 0, preconditioner == Preconditioner::Cholmod);
+  // CHOLMOD's analysis exists unless AMG was asked for (with Auto it is what chose).
+  EXPECT_EQ(solver.analysis().factor_nonzeros > 0, preconditioner != Preconditioner::Amg);
   EXPECT_LT((exact * x - b).norm() / b.norm(), 1e-9);
   // The strain response against a dense LU of the same matrix (the grain block's null modes aside).
   const Eigen::VectorXd xd = Eigen::MatrixXd(exact).partialPivLu().solve(b);
@@ -167,13 +170,21 @@ void check_against_direct_solve(Preconditioner preconditioner) {
 }  // namespace
 
 TEST(StaticsTangent, TheSolverMatchesADirectSolveOfTheConsistentTangent) {
-  check_against_direct_solve(Preconditioner::Cholmod);
+  check_against_direct_solve(Preconditioner::Cholmod, Preconditioner::Cholmod);
 }
 
 // The same with one BoomerAMG V-cycle as the preconditioner (amg.hpp), sliding contacts included.
 TEST(StaticsTangent, TheAmgPreconditionedSolverMatchesADirectSolve) {
   if (!amg_available()) GTEST_SKIP() << "built without hypre";
-  check_against_direct_solve(Preconditioner::Amg);
+  check_against_direct_solve(Preconditioner::Amg, Preconditioner::Amg);
+}
+
+// Auto keeps the factor where CHOLMOD predicts it small (every network this size) and takes AMG
+// where the predicted nnz(L) passes the threshold (here 0: any network); either solves it.
+TEST(StaticsTangent, AutoTakesAmgOnlyWhereTheFactorWouldBeLarge) {
+  check_against_direct_solve(Preconditioner::Auto, Preconditioner::Cholmod);
+  if (!amg_available()) GTEST_SKIP() << "built without hypre";
+  check_against_direct_solve(Preconditioner::Auto, Preconditioner::Amg, 0.0);
 }
 
 // On A-1-100000 with friction, status changes and a predictor, Newton with the consistent

@@ -75,6 +75,8 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
   j["seconds"] = r.seconds;
   j["cpu_seconds"] = r.cpu_seconds;
   j["factorizations"] = r.factorizations;
+  j["preconditioner"] = statics::to_string(r.preconditioner);  // the one used (settings: the one asked)
+  j["factor_nonzeros"] = r.factor_nonzeros;
   j["gmres_iterations"] = r.gmres_iterations;
   j["lu_solves"] = r.lu_solves;
   j["continuation_iterations"] = r.continuation_iterations;
@@ -111,7 +113,7 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
                    {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings},
                    {"strain_takeover", s.strain_takeover}, {"continuation_budget", s.continuation_iterations},
                    {"relax_steps", s.relax_steps},
-                   {"preconditioner", s.amg ? "amg" : "cholmod"},
+                   {"preconditioner", statics::to_string(s.preconditioner)},
                    {"crossing", s.crossing == statics::SnapCrossing::EnergyMinimization ? "energy" : "md"}, {"relax_after_halvings", s.relax_after_halvings},
                    {"relax_zeta", s.relax_zeta}, {"relax_inertia", s.relax_inertia}, {"stability", s.stability},
                    {"limit_strain_window", s.limit_strain_window},

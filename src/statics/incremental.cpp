@@ -271,8 +271,7 @@ struct Workspace {
   int evaluations = 0, newton_iterations = 0;
   Workspace(const Network& net, const Eigen::VectorXd& s, const PathSettings& set)
       : assembler(net),
-        solver(assembler.pattern(), s,
-               {.preconditioner = set.amg ? Preconditioner::Amg : Preconditioner::Cholmod}, net.dofs) {}
+        solver(assembler.pattern(), s, {.preconditioner = set.preconditioner}, net.dofs) {}
 };
 
 // evaluate(), timed and counted in the workspace (PathResult's profile).
@@ -840,6 +839,8 @@ void add_counts(const Workspace& ws, PathResult& out) {
   out.evaluate_seconds += ws.evaluate_seconds;
   out.evaluations += ws.evaluations;
   out.newton_iterations += ws.newton_iterations;
+  out.preconditioner = ws.solver.preconditioner();
+  out.factor_nonzeros = ws.solver.analysis().factor_nonzeros;
 }
 
 // The size of the axial strain increment expected to change sigma_1 by `gain` (Pa), from the

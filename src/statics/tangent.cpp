@@ -115,9 +115,7 @@ TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_sc
   analysis_.n = static_cast<long>(pattern.rows());
   analysis_.nonzeros = static_cast<long>(pattern.nonZeros());
   if (settings_.preconditioner == Preconditioner::Amg) {
-    if (dofs.size() != pattern.rows()) throw Error("TangentSolver: the AMG preconditioner needs the DOF layout");
-    const double a = dofs.rotations ? scale_[dofs.translation(0)] / scale_[dofs.rotation(0)] : 1.0;
-    amg_ = std::make_unique<AmgPreconditioner>(dofs, a);
+    make_amg(dofs);
     return;
   }
   llt_ = std::make_unique<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>>();
@@ -126,6 +124,26 @@ TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_sc
   analysis_.factor_nonzeros = llt_->cholmod().lnz;
   analysis_.flops = llt_->cholmod().fl;
   analysis_.ordering = llt_->cholmod().method[llt_->cholmod().selected].ordering;
+  if (settings_.preconditioner == Preconditioner::Auto && amg_available() &&
+      analysis_.factor_nonzeros > settings_.amg_above_factor_nonzeros) {
+    llt_.reset();  // the symbolic factor of a large pattern holds memory AMG does not need
+    make_amg(dofs);
+  }
+}
+
+void TangentSolver::make_amg(const DofLayout& dofs) {
+  if (dofs.size() != analysis_.n) throw Error("TangentSolver: the AMG preconditioner needs the DOF layout");
+  const double a = dofs.rotations ? scale_[dofs.translation(0)] / scale_[dofs.rotation(0)] : 1.0;
+  amg_ = std::make_unique<AmgPreconditioner>(dofs, a);
+}
+
+const char* to_string(Preconditioner p) {
+  switch (p) {
+    case Preconditioner::Cholmod: return "cholmod";
+    case Preconditioner::Amg: return "amg";
+    case Preconditioner::Auto: return "auto";
+  }
+  return "?";
 }
 
 namespace {

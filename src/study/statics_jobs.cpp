@@ -52,8 +52,10 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
   if (o.max_increments <= 0) bad_value("--max-increments", "positive", o.max_increments);
   if (o.relax_steps < 0) bad_value("--relax-steps", "non-negative", static_cast<double>(o.relax_steps));
   if (!(o.relax_inertia >= 0 && o.relax_inertia <= 1e-2)) bad_value("--relax-inertia", "in [0, 0.01]", o.relax_inertia);
-  if (o.preconditioner != "cholmod" && o.preconditioner != "amg")
-    throw Error("--preconditioner: must be cholmod or amg (got '" + o.preconditioner + "')");
+  if (o.preconditioner != "auto" && o.preconditioner != "cholmod" && o.preconditioner != "amg")
+    throw Error("--preconditioner: must be auto, cholmod or amg (got '" + o.preconditioner + "')");
+  if (o.preconditioner == "amg" && !statics::amg_available())
+    throw Error("--preconditioner amg: this build has no hypre (install libhypre-dev and rebuild)");
   if (o.crossing != "md" && o.crossing != "energy")
     throw Error("--crossing: must be md or energy (got '" + o.crossing + "')");
   if (o.dq > 0 && o.increments > 0) throw Error("static: give --dq or --increments, not both");
@@ -73,7 +75,9 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
   set.max_increments = o.max_increments;
   set.relax_steps = o.relax_steps;
   set.relax_inertia = o.relax_inertia;
-  set.amg = o.preconditioner == "amg";
+  set.preconditioner = o.preconditioner == "amg"       ? statics::Preconditioner::Amg
+                       : o.preconditioner == "cholmod" ? statics::Preconditioner::Cholmod
+                                                       : statics::Preconditioner::Auto;
   set.crossing = o.crossing == "energy" ? statics::SnapCrossing::EnergyMinimization : statics::SnapCrossing::MdRelaxation;
   set.stability = o.stability;
   return set;

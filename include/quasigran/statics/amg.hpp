@@ -14,13 +14,12 @@
 // start forks its `orted` helper once per process) unless the program already did, and
 // finalises it at exit. Without hypre at build time, amg_available() is false and constructing
 // an AmgPreconditioner throws qg::Error.
+#include "quasigran/statics/preconditioner.hpp"
 #include "quasigran/statics/rigidity.hpp"
 
 #include <memory>
 
 namespace qg::statics {
-
-bool amg_available();
 
 struct AmgSettings {
   double strong_threshold = 0.5;

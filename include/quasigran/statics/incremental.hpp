@@ -22,6 +22,7 @@
 // relative displacement (non-negative dissipation).
 #include "quasigran/core/solver_info.hpp"
 #include "quasigran/core/state.hpp"
+#include "quasigran/statics/preconditioner.hpp"
 
 #include <atomic>
 #include <functional>
@@ -95,9 +96,11 @@ struct PathSettings {
   // (incremental.cpp, tangent_step). Off by default: it saves GMRES iterations on A states but
   // changes the snap sequence and limit load of a C path (docs/static-solver.md, "Where the CPU goes").
   bool adaptive_forcing = false;
-  // GMRES preconditioner: hypre BoomerAMG on the tangent's symmetric part instead of its CHOLMOD
-  // factor (tangent.hpp, amg.hpp; needs a build with hypre). Same results within the tolerances.
-  bool amg = false;
+  // GMRES preconditioner (tangent.hpp, amg.hpp): the CHOLMOD factor of the tangent's symmetric
+  // part, hypre BoomerAMG on it (needs a build with hypre), or Auto: the factor unless its
+  // predicted size passes TangentSolverSettings::amg_above_factor_nonzeros (large networks).
+  // Same results within the tolerances.
+  Preconditioner preconditioner = Preconditioner::Auto;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   // Stability of each accepted equilibrium as MD NCC loads it (axial strain fixed, lateral
   // stresses held), from the consistent tangent K Newton converged with (statuses frozen).
@@ -229,6 +232,10 @@ struct PathResult {
   double precondition_seconds = 0, evaluate_seconds = 0, verify_seconds = 0;
   int evaluations = 0, newton_iterations = 0;
   int active_grains = 0, contacts = 0;
+  // The preconditioner the (last) network's solver used, Auto resolved, and CHOLMOD's predicted
+  // nnz(L) for that network (the analysis behind Auto; 0 with Amg asked for).
+  Preconditioner preconditioner = Preconditioner::Cholmod;
+  double factor_nonzeros = 0;
   State final_state;
   FailureCertificate capacity;    // filled when the path failed and settings.certify_failure
 };

@@ -21,6 +21,7 @@
 // one). Equations are scaled to the Newton residual's units (force / a^2 P, torque / a^3 P,
 // stress / P) so that the GMRES norm is the one that matters.
 #include "quasigran/statics/amg.hpp"
+#include "quasigran/statics/preconditioner.hpp"
 #include "quasigran/statics/rigidity.hpp"
 
 #include <Eigen/CholmodSupport>
@@ -52,13 +53,11 @@ class TangentAssembler {
   std::vector<int> strain_slots_;      // (strain k, strain l), row-major 3x3 (or strains^2)
 };
 
-// The preconditioner of the GMRES solves: the CHOLMOD factor of the symmetric part, or one
-// BoomerAMG V-cycle on it (cheaper to build and to apply, slightly more GMRES iterations;
-// docs/log/2026-12-17-amg.md).
-enum class Preconditioner { Cholmod, Amg };
-
 struct TangentSolverSettings {
   Preconditioner preconditioner = Preconditioner::Cholmod;
+  // Preconditioner::Auto: AMG above this nnz(L). 4000-grain packings have 1-1.5e7 (CHOLMOD
+  // faster on weakly coordinated ones), 32 000-grain ones ~3e8.
+  double amg_above_factor_nonzeros = 5e7;
   double tolerance = 1e-4;       // GMRES: relative scaled residual of the linear system
   int restart = 100;
   int max_iterations = 400;
@@ -94,7 +93,8 @@ class TangentSolver {
   double factor_seconds() const { return factor_seconds_; }  // factorizations or AMG setups
   double gmres_seconds() const { return gmres_seconds_; }
   double precondition_seconds() const { return precondition_seconds_; }  // CHOLMOD solves / V-cycles in GMRES
-  // CHOLMOD's symbolic analysis of the pattern, for diagnostics (zeros with the AMG preconditioner).
+  // CHOLMOD's symbolic analysis of the pattern, for diagnostics (zeros with Preconditioner::Amg;
+  // with Auto the analysis that chose, whichever it chose).
   struct Analysis {
     long n = 0, nonzeros = 0;      // order and non-zeros of the pattern
     double factor_nonzeros = 0;    // nnz(L)
@@ -102,9 +102,12 @@ class TangentSolver {
     int ordering = 0;              // CHOLMOD's ordering method (CHOLMOD_AMD, CHOLMOD_METIS, ...)
   };
   const Analysis& analysis() const { return analysis_; }
+  // The preconditioner in use: Cholmod or Amg (Auto resolved at construction).
+  Preconditioner preconditioner() const { return amg_ ? Preconditioner::Amg : Preconditioner::Cholmod; }
 
  private:
   LinearSolveInfo gmres(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::VectorXd& x, double tolerance);
+  void make_amg(const DofLayout& dofs);
 
   std::unique_ptr<Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>> llt_;  // Preconditioner::Cholmod
   std::unique_ptr<AmgPreconditioner> amg_;                                         // Preconditioner::Amg

@@ -47,7 +47,7 @@ struct StaticPathOptions {
   int max_increments = statics::PathSettings{}.max_increments;
   long relax_steps = statics::PathSettings{}.relax_steps;
   double relax_inertia = statics::PathSettings{}.relax_inertia;  // >= 0; 0: the strain at once
-  std::string preconditioner = "cholmod";  // GMRES's: cholmod (factor) or amg (hypre BoomerAMG)
+  std::string preconditioner = "auto";  // GMRES's: auto, cholmod (factor) or amg (hypre BoomerAMG)
   std::string crossing = "md";     // snap-throughs: md (relaxation) or energy (Ipopt minimizer)
   bool stability = statics::PathSettings{}.stability;  // test each accepted tangent (PathSettings)
   std::string out;                 // CSV of the path, and its .json summary beside it
