@@ -179,6 +179,29 @@ TEST(StaticsTangent, TheAmgPreconditionedSolverMatchesADirectSolve) {
   check_against_direct_solve(Preconditioner::Amg, Preconditioner::Amg);
 }
 
+// A factor predicted larger than the memory allowed is refused with a message naming the way out
+// (before this, the 256 000-grain tangent, past CHOLMOD's 32-bit indices, crashed in Eigen's
+// factorize()); Auto takes AMG there whatever the threshold.
+TEST(StaticsTangent, AFactorThatCannotFitIsRefusedOrLeftToAmg) {
+  const Network net = mixed_network();
+  const TangentAssembler assembler(net);
+  const Eigen::VectorXd scale = Eigen::VectorXd::Ones(net.dofs.size());
+  TangentSolverSettings ts;
+  ts.factor_memory_limit = 1.0;  // bytes
+  try {
+    TangentSolver solver(assembler.pattern(), scale, ts, net.dofs);
+    ADD_FAILURE() << "a factor over the memory limit was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("CHOLMOD cannot factor this tangent"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--preconditioner"), std::string::npos) << e.what();
+  }
+  if (!amg_available()) GTEST_SKIP() << "built without hypre";
+  ts.preconditioner = Preconditioner::Auto;
+  ts.amg_above_factor_nonzeros = 1e30;
+  const TangentSolver solver(assembler.pattern(), scale, ts, net.dofs);
+  EXPECT_EQ(solver.preconditioner(), Preconditioner::Amg);
+}
+
 // Auto keeps the factor where CHOLMOD predicts it small (every network this size) and takes AMG
 // where the predicted nnz(L) passes the threshold (here 0: any network); either solves it.
 TEST(StaticsTangent, AutoTakesAmgOnlyWhereTheFactorWouldBeLarge) {

@@ -5,8 +5,12 @@
 #include "quasigran/core/types.hpp"
 #include "quasigran/statics/stiffness.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
+#include <limits>
+#include <string>
 
 namespace qg::statics {
 
@@ -109,6 +113,25 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
   }
 }
 
+namespace {
+
+// Why CHOLMOD's factor of an analysed pattern cannot be made here ("" where it can): the
+// analysis failed (CHOLMOD_TOO_LARGE past 32-bit indices, out of memory), the factor has more
+// entries than Eigen's int-indexed CHOLMOD interface holds, or more bytes than this machine.
+std::string factor_unfit(int status, const TangentSolver::Analysis& a, double memory) {
+  const std::string size = "n = " + std::to_string(a.n) + ", predicted nnz(L) " +
+                           std::to_string(static_cast<long long>(a.factor_nonzeros)) + " (" +
+                           std::to_string(static_cast<long long>(a.factor_nonzeros * 8e-9 + 0.5)) + " GB)";
+  if (status != CHOLMOD_OK) return "its symbolic analysis failed (CHOLMOD status " + std::to_string(status) + "), " + size;
+  if (a.factor_nonzeros > std::numeric_limits<int>::max()) return size + " past 32-bit indices";
+  if (memory <= 0) memory = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  if (memory > 0 && 8.0 * a.factor_nonzeros > memory)
+    return size + ", more than the " + std::to_string(memory * 1e-9).substr(0, 5) + " GB allowed (this machine's memory unless set)";
+  return "";
+}
+
+}  // namespace
+
 TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_scale, TangentSolverSettings settings,
                              const DofLayout& dofs)
     : scale_(std::move(row_scale)), settings_(settings) {
@@ -124,11 +147,19 @@ TangentSolver::TangentSolver(const SparseMatrix& pattern, Eigen::VectorXd row_sc
   analysis_.factor_nonzeros = llt_->cholmod().lnz;
   analysis_.flops = llt_->cholmod().fl;
   analysis_.ordering = llt_->cholmod().method[llt_->cholmod().selected].ordering;
+  const std::string unfit = factor_unfit(llt_->cholmod().status, analysis_, settings_.factor_memory_limit);
   if (settings_.preconditioner == Preconditioner::Auto && amg_available() &&
-      analysis_.factor_nonzeros > settings_.amg_above_factor_nonzeros) {
+      (!unfit.empty() || analysis_.factor_nonzeros > settings_.amg_above_factor_nonzeros)) {
     llt_.reset();  // the symbolic factor of a large pattern holds memory AMG does not need
     make_amg(dofs);
+    return;
   }
+  // Eigen's factorize() would dereference the missing symbolic factor, or CHOLMOD would fail
+  // (or the kernel kill the process) after minutes: refuse now, with the way out.
+  if (!unfit.empty())
+    throw Error("CHOLMOD cannot factor this tangent: " + unfit +
+                (amg_available() ? "; use --preconditioner amg (or auto)"
+                                 : "; this build has no hypre for --preconditioner amg (install libhypre-dev)"));
 }
 
 void TangentSolver::make_amg(const DofLayout& dofs) {
@@ -159,6 +190,13 @@ bool TangentSolver::factorize(const SparseMatrix& approx) {
   } else {
     llt_->factorize(approx);
     factored_ = llt_->info() == Eigen::Success;
+    // Not a property of the tangent (the caller would halve the increment and retry): the factor
+    // does not fit. Say so, with its predicted size and the way out.
+    if (!factored_ && llt_->cholmod().status == CHOLMOD_OUT_OF_MEMORY)
+      throw Error("CHOLMOD ran out of memory factoring the tangent (n = " + std::to_string(analysis_.n) +
+                  ", predicted nnz(L) " + std::to_string(static_cast<long long>(analysis_.factor_nonzeros)) +
+                  ", about " + std::to_string(static_cast<long long>(analysis_.factor_nonzeros * 8e-9 + 0.5)) +
+                  " GB): use --preconditioner amg (or auto)");
   }
   factor_seconds_ += since(t0);
   if (factored_) ++factorizations_;

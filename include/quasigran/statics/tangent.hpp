@@ -58,6 +58,9 @@ struct TangentSolverSettings {
   // Preconditioner::Auto: AMG above this nnz(L). 4000-grain packings have 1-1.5e7 (CHOLMOD
   // faster on weakly coordinated ones), 32 000-grain ones ~3e8.
   double amg_above_factor_nonzeros = 5e7;
+  // Bytes a CHOLMOD factor may take (0: this machine's physical memory). A pattern whose
+  // predicted factor is larger (or past 32-bit indices) is refused with Cholmod, goes to AMG with Auto.
+  double factor_memory_limit = 0;
   double tolerance = 1e-4;       // GMRES: relative scaled residual of the linear system
   int restart = 100;
   int max_iterations = 400;
