@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
       const std::string key = a.substr(0, eq), value = eq == std::string::npos ? "" : a.substr(eq + 1);
       if (key == "adaptive") set.adaptive_forcing = std::atoi(value.c_str()) != 0;
       else if (key == "amg") set.preconditioner = std::atoi(value.c_str()) != 0 ? qg::statics::Preconditioner::Amg : qg::statics::Preconditioner::Cholmod;
+      else if (key == "substeps") set.law_substeps = std::atoi(value.c_str());
       else throw std::runtime_error("unknown setting " + a);
     }
     const qg::statics::PathResult r = qg::statics::StaticPath(set).run(s);

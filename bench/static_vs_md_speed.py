@@ -11,7 +11,7 @@ which reads the state, runs and writes the files, as the CLI did), one thread
 machine inflates neither much.
 
     bench/static_vs_md_speed.py STATE --out DIR [--q-max 0.8] [--dq 0.4,0.2,...]
-        [--inertia 1e-3,...] [--preconditioner auto|cholmod|amg]
+        [--inertia 1e-3,...] [--preconditioner auto|cholmod|amg] [--law-substeps M]
         [--figure docs/figures/speed_vs_error_NAME.png] [--module DIR]
 
 The module is build/python's (or --module DIR: a copy of it, which keeps a long study safe from
@@ -117,6 +117,8 @@ def main():
     ap.add_argument("--dq", default="0.4,0.2,0.1,0.05,0.025,0.0125")
     ap.add_argument("--inertia", default="1e-3,3e-4,1e-4,3e-5,1e-5")
     ap.add_argument("--zeta", type=float, default=0.7)
+    ap.add_argument("--law-substeps", type=int, default=1,
+                    help="the static path's (quasigran static --law-substeps); give each value its own --out")
     ap.add_argument("--preconditioner", default="auto", choices=["auto", "cholmod", "amg"],
                     help="the static path's (quasigran static --preconditioner); runs are cached by name: "
                          "give each choice its own --out")
@@ -145,7 +147,8 @@ def main():
             print(f"static dq {dq:g} ...", file=sys.stderr, flush=True)
             # the numbers as the CLI read them from "%g" words, so that the runs are the same
             timed(lambda progress: qg.static_path(args.state, q_max=float(f"{args.q_max:g}"), dq=float(f"{dq:g}"),
-                                                  preconditioner=args.preconditioner, out=out,
+                                                  preconditioner=args.preconditioner,
+                                                  law_substeps=args.law_substeps, out=out,
                                                   progress=progress), log)
         cpu, wall, rc = read_time(log)
         summ = json.load(open(out[:-4] + ".json"))

@@ -554,3 +554,34 @@ TEST(StaticsPath, LoosePolydisperseStateEndsAtMdNccsPeak) {
   EXPECT_NEAR(r.q_peak, md_peak, 0.01);
   for (std::size_t k = 1; k < r.records.size(); ++k) EXPECT_LT(r.records[k].residual, 1e-4) << "increment " << k;
 }
+
+// The contact law in sub-steps over each increment (PathSettings::law_substeps) integrates the
+// tangential force as MD does, step by step, where one step takes KT at the end of the increment:
+// the path's error against a fine path falls (measured on this state, q/P 0.8: dq 0.2 3.5e-3 with
+// one step, 9.5e-4 with four; docs/static-solver.md, "Sub-stepping the law"), and every
+// increment is verified as before.
+TEST(StaticsPath, SubSteppingTheLawOverAnIncrementReducesItsError) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/A-1-100000.state");
+  PathSettings set;
+  set.q_max = 0.4;
+  set.dq = 0.025;
+  const PathResult fine = run_path(s, set);
+  set.dq = 0.2;
+  const PathResult one = run_path(s, set);
+  set.law_substeps = 4;
+  const PathResult four = run_path(s, set);
+  for (const PathResult* r : {&fine, &one, &four}) {
+    ASSERT_EQ(r->end, PathEnd::ReachedQmax) << r->info.message;
+    for (const auto& x : r->records) {
+      EXPECT_LE(x.residual, set.verify_tol);
+      EXPECT_LE(x.coulomb_excess, 1e-9);
+      EXPECT_GE(x.min_slip_work, -1e-12);
+    }
+  }
+  const double ref = fine.records.back().eps_a;
+  const double e1 = std::abs(one.records.back().eps_a - ref) / ref;
+  const double e4 = std::abs(four.records.back().eps_a - ref) / ref;
+  std::printf("eps_a error at q/P 0.4, dq 0.2: one step %.3e, four %.3e\n", e1, e4);
+  EXPECT_GT(e1, 1e-3);
+  EXPECT_LT(e4, 0.5 * e1);
+}

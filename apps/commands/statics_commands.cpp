@@ -142,6 +142,11 @@ Command add_static_command(CLI::App& app) {
                   "inertia number at which a crossing's strain is applied before the relaxation (as MD NCC "
                   "applies it); 0: at once, affinely")
       ->capture_default_str();
+  cmd->add_option("--law-substeps", o.law_substeps,
+                  "the contact law over each increment in this many equal steps along the straight path of the "
+                  "grains (the tangential force integrated as MD integrates it; the increment's error falls "
+                  "with it)")
+      ->capture_default_str();
   cmd->add_option("--preconditioner", o.preconditioner,
                   "GMRES's preconditioner: cholmod (a factor of the tangent's symmetric part), amg (hypre "
                   "BoomerAMG; faster on large well-coordinated networks, slower on weak ones) or auto (the "

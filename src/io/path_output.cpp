@@ -113,7 +113,7 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
                    {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings},
                    {"strain_takeover", s.strain_takeover}, {"continuation_budget", s.continuation_iterations},
                    {"relax_steps", s.relax_steps},
-                   {"preconditioner", statics::to_string(s.preconditioner)},
+                   {"preconditioner", statics::to_string(s.preconditioner)}, {"law_substeps", s.law_substeps},
                    {"crossing", s.crossing == statics::SnapCrossing::EnergyMinimization ? "energy" : "md"}, {"relax_after_halvings", s.relax_after_halvings},
                    {"relax_zeta", s.relax_zeta}, {"relax_inertia", s.relax_inertia}, {"stability", s.stability},
                    {"limit_strain_window", s.limit_strain_window},

@@ -67,6 +67,7 @@ void bind_static_path(py::module_& m) {
       .def_readwrite("crossing", &O::crossing)
       .def_readwrite("stability", &O::stability)
       .def_readwrite("preconditioner", &O::preconditioner)
+      .def_readwrite("law_substeps", &O::law_substeps)
       .def_readwrite("out", &O::out)
       .def_readwrite("state_out", &O::state_out);
   m.def("static_path", [](const State& s, const O& o, const py::object& progress) {

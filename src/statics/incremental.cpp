@@ -74,6 +74,7 @@ struct Base {
   State state;                         // positions, cell, contact forces (for the checks)
   Network net;                         // frames, branch vectors, statuses at the last increment
   std::vector<ContactHistory> hist;    // update_contact's history per network contact
+  int law_substeps = 1;                // PathSettings::law_substeps
 };
 
 // The contact law applied over one DOF increment from the base.
@@ -141,9 +142,18 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
     const NetworkContact& c = net.contacts[k];
     const Vec3 du = gd.u[c.j] - gd.u[c.i];
     t.r[k] = (Mat3::Identity() - E) * c.r + du;
+    // The law over the increment in law_substeps equal steps along the straight DOF path (the
+    // MD law integrates the tangential force step by step; one step evaluates KT at the end).
+    const int m = b.law_substeps;
+    for (int s = 1; s < m; ++s) {
+      const double f = static_cast<double>(s) / m;
+      update_contact(law, net.frictional, (Mat3::Identity() - f * E) * c.r + f * du, b.state.grains.r[c.i],
+                     b.state.grains.r[c.j], (du - E * c.r) / m, gd.theta[c.i] / m, gd.theta[c.j] / m, 1.0, 1.0,
+                     t.hist[k]);
+    }
     const ContactResponse& o = t.out[k] =
         update_contact(law, net.frictional, t.r[k], b.state.grains.r[c.i], b.state.grains.r[c.j],
-                       du - E * c.r, gd.theta[c.i], gd.theta[c.j], 1.0, 1.0, t.hist[k]);
+                       (du - E * c.r) / m, gd.theta[c.i] / m, gd.theta[c.j] / m, 1.0, 1.0, t.hist[k]);
     g.segment<3>(d.translation(c.aj)) += o.f;
     g.segment<3>(d.translation(c.ai)) -= o.f;
     if (d.rotations) {
@@ -628,9 +638,10 @@ Relaxation cross_once(Base& b, double e1, double P, double a, const PathSettings
 
 // The network of a state and its contact histories, seeded as the MD engine seeds them from a
 // state (qg::seeded_history): the path's start, and its restart on a smaller network (below).
-Base make_base(const State& s) {
+Base make_base(const State& s, int law_substeps) {
   Base b;
   b.state = s;
+  b.law_substeps = law_substeps;
   NetworkSettings ns;
   ns.strains = StrainDofs::Diagonal;
   ns.all_sticking = false;
@@ -867,7 +878,7 @@ double takeover_strain(const std::vector<IncrementRecord>& rec, double gain) {
 class IncrementSolver {
  public:
   IncrementSolver(const State& initial, double P, const PathSettings& set, PathResult& out)
-      : set_(set), b_(make_base(initial)), a_(b_.net.mean_diameter), P_(P) {
+      : set_(set), b_(make_base(initial, set.law_substeps)), a_(b_.net.mean_diameter), P_(P) {
     out.active_grains = b_.net.dofs.active;
     out.contacts = static_cast<int>(b_.net.contacts.size());
     const auto ts = std::chrono::steady_clock::now();
@@ -895,7 +906,7 @@ class IncrementSolver {
     out.removed_grains += new_rattlers(b_);
     ++out.renetworks;
     add_counts(*ws_, out);
-    b_ = make_base(b_.state);
+    b_ = make_base(b_.state, set_.law_substeps);
     ws_.emplace(b_.net, residual_scale(b_.net, a_, P_), set_);
     gmres_before_ = factors_before_ = 0;
   }

@@ -56,6 +56,7 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
     throw Error("--preconditioner: must be auto, cholmod or amg (got '" + o.preconditioner + "')");
   if (o.preconditioner == "amg" && !statics::amg_available())
     throw Error("--preconditioner amg: this build has no hypre (install libhypre-dev and rebuild)");
+  if (o.law_substeps < 1 || o.law_substeps > 1000) bad_value("--law-substeps", "in [1, 1000]", o.law_substeps);
   if (o.crossing != "md" && o.crossing != "energy")
     throw Error("--crossing: must be md or energy (got '" + o.crossing + "')");
   if (o.dq > 0 && o.increments > 0) throw Error("static: give --dq or --increments, not both");
@@ -80,6 +81,7 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
                                                        : statics::Preconditioner::Auto;
   set.crossing = o.crossing == "energy" ? statics::SnapCrossing::EnergyMinimization : statics::SnapCrossing::MdRelaxation;
   set.stability = o.stability;
+  set.law_substeps = o.law_substeps;
   return set;
 }
 

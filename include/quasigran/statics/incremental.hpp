@@ -101,6 +101,9 @@ struct PathSettings {
   // predicted size passes TangentSolverSettings::amg_above_factor_nonzeros (large networks).
   // Same results within the tolerances.
   Preconditioner preconditioner = Preconditioner::Auto;
+  // The contact law over an increment in this many equal steps along the straight DOF path
+  // (update_contact each; the tangent stays the one-step law's). 1: one step.
+  int law_substeps = 1;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   // Stability of each accepted equilibrium as MD NCC loads it (axial strain fixed, lateral
   // stresses held), from the consistent tangent K Newton converged with (statuses frozen).
