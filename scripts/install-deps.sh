@@ -5,7 +5,7 @@ packages=(build-essential cmake pkg-config libeigen3-dev libsuitesparse-dev coin
           libgtest-dev libbenchmark-dev libopenblas0-pthread libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
           python3-matplotlib lammps openmpi-bin
           pybind11-dev python3-dev python3-pytest python3-numpy
-          libhypre-dev)   # the static path's optional AMG preconditioner (PathSettings::amg)
+          libhypre-dev)   # the static path's AMG preconditioner (--preconditioner amg, and auto on large networks)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
