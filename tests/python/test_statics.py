@@ -261,3 +261,24 @@ def test_stability_option_equals_cli(cli, state_a, tmp_path):
     assert set(p.records["det_sign"]) <= {-1.0, 1.0}
     assert min(p.records["negative_modes"]) >= 0
     assert p.records["det_sign"][0] == 1.0 and p.records["negative_modes"][0] == 0.0
+
+
+def test_law_substeps_and_preconditioner_equal_cli(cli, state_a, tmp_path):
+    """--law-substeps and --preconditioner from Python and the CLI: the same path, and the
+    summary says which preconditioner ran (auto keeps the factor on a 500-grain state)."""
+    out = tmp_path / "cli.csv"
+    run_cli(cli, "static", state_a, "--q-max", "0.2", "--dq", "0.1", "--law-substeps", "3", "--out", out)
+    cli_json = json.loads(out.with_suffix(".json").read_text())
+    p = qg.static_path(state_a, q_max=0.2, dq=0.1, law_substeps=3)
+    d = p.to_dict()
+    assert d["settings"]["law_substeps"] == 3 == cli_json["settings"]["law_substeps"]
+    assert d["settings"]["preconditioner"] == "auto"
+    assert d["preconditioner"] == cli_json["preconditioner"] == "cholmod"
+    assert d["factor_nonzeros"] > 0
+    header, *rows = out.read_text().splitlines()
+    k = header.split(",").index("eps_a")
+    assert [float(r.split(",")[k]) for r in rows] == pytest.approx(list(p.records["eps_a"]), rel=1e-8)  # CSV: 10 digits
+    one = qg.static_path(state_a, q_max=0.2, dq=0.1)
+    assert one.records["eps_a"][-1] != p.records["eps_a"][-1]  # the sub-steps changed the path
+    with pytest.raises(Exception, match="law-substeps"):
+        qg.static_path(state_a, q_max=0.2, dq=0.1, law_substeps=0)
