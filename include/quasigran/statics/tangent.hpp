@@ -55,8 +55,10 @@ class TangentAssembler {
 
 struct TangentSolverSettings {
   Preconditioner preconditioner = Preconditioner::Cholmod;
-  // Preconditioner::Auto: AMG above this nnz(L). 4000-grain packings have 1-1.5e7 (CHOLMOD
-  // faster on weakly coordinated ones), 32 000-grain ones ~3e8.
+  // Preconditioner::Auto: AMG above this nnz(L). 500-grain packings have 4-7e5 (CHOLMOD 2x faster
+  // on a weakly coordinated one), 4000-grain ones 1-1.5e7 (AMG 1.3-3.8x faster on those measured,
+  // kept on the factor until a weak network's path to its limit load is measured with AMG),
+  // 32 000-grain ones ~3e8 (AMG 5.8x faster, 5x less memory). docs/static-solver.md.
   double amg_above_factor_nonzeros = 5e7;
   // Bytes a CHOLMOD factor may take (0: this machine's physical memory). A pattern whose
   // predicted factor is larger (or past 32-bit indices) is refused with Cholmod, goes to AMG with Auto.
