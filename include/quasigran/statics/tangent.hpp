@@ -56,9 +56,9 @@ class TangentAssembler {
 struct TangentSolverSettings {
   Preconditioner preconditioner = Preconditioner::Cholmod;
   // Preconditioner::Auto: AMG above this nnz(L). 500-grain packings have 4-7e5 (CHOLMOD 2x faster
-  // on a weakly coordinated one), 4000-grain ones 1-1.5e7 (AMG 1.3-3.8x faster on those measured,
-  // kept on the factor until a weak network's path to its limit load is measured with AMG),
-  // 32 000-grain ones ~3e8 (AMG 5.8x faster, 5x less memory). docs/static-solver.md.
+  // on a weakly coordinated one), 4000-grain ones 0.8-1.5e7 (AMG 2.2-3.8x faster on A states,
+  // CHOLMOD 1.7x faster on a polydisperse C state past its first snaps), 32 000-grain ones ~3e8
+  // (AMG 5.8x faster, 5x less memory). docs/static-solver.md, "Which preconditioner".
   double amg_above_factor_nonzeros = 5e7;
   // Bytes a CHOLMOD factor may take (0: this machine's physical memory). A pattern whose
   // predicted factor is larger (or past 32-bit indices) is refused with Cholmod, goes to AMG with Auto.
