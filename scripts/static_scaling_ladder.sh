@@ -11,7 +11,8 @@
 # "TAG rc=RC USER SYSTEM WALL MAXRSS_KB" per run, OUT/TAG.json the path's summary (its
 # `preconditioner`, `factor_nonzeros`, counts and timers). CHOLMOD is not tried at 256 000
 # grains: its predicted factor (5.4e9 entries, 43 GB) is refused at once (docs/static-solver.md,
-# "Which preconditioner"). About 25 min on one core of the 2-core machine.
+# "Which preconditioner"). About 25 min on one core of the 2-core machine. The runs of
+# docs/log/2026-12-22-preconditioner-ladder.md were these commands typed by hand.
 set -euo pipefail
 OUT=${1:?usage: static_scaling_ladder.sh OUT [STATE] [BINARY]}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
