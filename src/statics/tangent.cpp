@@ -118,10 +118,14 @@ namespace {
 // Why CHOLMOD's factor of an analysed pattern cannot be made here ("" where it can): the
 // analysis failed (CHOLMOD_TOO_LARGE past 32-bit indices, out of memory), the factor has more
 // entries than Eigen's int-indexed CHOLMOD interface holds, or more bytes than this machine.
+// "n = ..., predicted nnz(L) ... (... GB)": the size both refusals name.
+std::string factor_size(const TangentSolver::Analysis& a) {
+  return "n = " + std::to_string(a.n) + ", predicted nnz(L) " + std::to_string(static_cast<long long>(a.factor_nonzeros)) +
+         " (" + std::to_string(static_cast<long long>(a.factor_nonzeros * 8e-9 + 0.5)) + " GB)";
+}
+
 std::string factor_unfit(int status, const TangentSolver::Analysis& a, double memory) {
-  const std::string size = "n = " + std::to_string(a.n) + ", predicted nnz(L) " +
-                           std::to_string(static_cast<long long>(a.factor_nonzeros)) + " (" +
-                           std::to_string(static_cast<long long>(a.factor_nonzeros * 8e-9 + 0.5)) + " GB)";
+  const std::string size = factor_size(a);
   if (status != CHOLMOD_OK) return "its symbolic analysis failed (CHOLMOD status " + std::to_string(status) + "), " + size;
   if (a.factor_nonzeros > std::numeric_limits<int>::max()) return size + " past 32-bit indices";
   if (memory <= 0) memory = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
@@ -193,10 +197,8 @@ bool TangentSolver::factorize(const SparseMatrix& approx) {
     // Not a property of the tangent (the caller would halve the increment and retry): the factor
     // does not fit. Say so, with its predicted size and the way out.
     if (!factored_ && llt_->cholmod().status == CHOLMOD_OUT_OF_MEMORY)
-      throw Error("CHOLMOD ran out of memory factoring the tangent (n = " + std::to_string(analysis_.n) +
-                  ", predicted nnz(L) " + std::to_string(static_cast<long long>(analysis_.factor_nonzeros)) +
-                  ", about " + std::to_string(static_cast<long long>(analysis_.factor_nonzeros * 8e-9 + 0.5)) +
-                  " GB): use --preconditioner amg (or auto)");
+      throw Error("CHOLMOD ran out of memory factoring the tangent (" + factor_size(analysis_) +
+                  "): use --preconditioner amg (or auto)");
   }
   factor_seconds_ += since(t0);
   if (factored_) ++factorizations_;

@@ -39,6 +39,15 @@ ModuliJobResult run_moduli(const State& state, const ModuliOptions& o, const Hoo
   return r;
 }
 
+namespace {
+// The --preconditioner word, as statics::to_string spells each choice.
+statics::Preconditioner parse_preconditioner(const std::string& word) {
+  for (auto p : {statics::Preconditioner::Auto, statics::Preconditioner::Cholmod, statics::Preconditioner::Amg})
+    if (word == statics::to_string(p)) return p;
+  throw Error("--preconditioner: must be auto, cholmod or amg (got '" + word + "')");
+}
+}  // namespace
+
 statics::PathSettings path_settings(const StaticPathOptions& o) {
   if (o.path != "triaxial") throw Error("--path: unknown loading path '" + o.path + "' (triaxial)");
   if (o.control != "stress" && o.control != "strain")
@@ -52,9 +61,8 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
   if (o.max_increments <= 0) bad_value("--max-increments", "positive", o.max_increments);
   if (o.relax_steps < 0) bad_value("--relax-steps", "non-negative", static_cast<double>(o.relax_steps));
   if (!(o.relax_inertia >= 0 && o.relax_inertia <= 1e-2)) bad_value("--relax-inertia", "in [0, 0.01]", o.relax_inertia);
-  if (o.preconditioner != "auto" && o.preconditioner != "cholmod" && o.preconditioner != "amg")
-    throw Error("--preconditioner: must be auto, cholmod or amg (got '" + o.preconditioner + "')");
-  if (o.preconditioner == "amg" && !statics::amg_available())
+  const auto preconditioner = parse_preconditioner(o.preconditioner);
+  if (preconditioner == statics::Preconditioner::Amg && !statics::amg_available())
     throw Error("--preconditioner amg: this build has no hypre (install libhypre-dev and rebuild)");
   if (o.law_substeps < 1 || o.law_substeps > 1000) bad_value("--law-substeps", "in [1, 1000]", o.law_substeps);
   if (o.crossing != "md" && o.crossing != "energy")
@@ -76,9 +84,7 @@ statics::PathSettings path_settings(const StaticPathOptions& o) {
   set.max_increments = o.max_increments;
   set.relax_steps = o.relax_steps;
   set.relax_inertia = o.relax_inertia;
-  set.preconditioner = o.preconditioner == "amg"       ? statics::Preconditioner::Amg
-                       : o.preconditioner == "cholmod" ? statics::Preconditioner::Cholmod
-                                                       : statics::Preconditioner::Auto;
+  set.preconditioner = preconditioner;
   set.crossing = o.crossing == "energy" ? statics::SnapCrossing::EnergyMinimization : statics::SnapCrossing::MdRelaxation;
   set.stability = o.stability;
   set.law_substeps = o.law_substeps;

@@ -47,8 +47,9 @@ struct StaticPathOptions {
   int max_increments = statics::PathSettings{}.max_increments;
   long relax_steps = statics::PathSettings{}.relax_steps;
   double relax_inertia = statics::PathSettings{}.relax_inertia;  // >= 0; 0: the strain at once
-  int law_substeps = 1;  // the contact law over an increment in this many steps (PathSettings::law_substeps)
-  std::string preconditioner = "auto";  // GMRES's: auto, cholmod (factor) or amg (hypre BoomerAMG)
+  int law_substeps = statics::PathSettings{}.law_substeps;  // the law over an increment in this many steps
+  // GMRES's: auto, cholmod (factor) or amg (hypre BoomerAMG), as statics::to_string spells them
+  std::string preconditioner = statics::to_string(statics::PathSettings{}.preconditioner);
   std::string crossing = "md";     // snap-throughs: md (relaxation) or energy (Ipopt minimizer)
   bool stability = statics::PathSettings{}.stability;  // test each accepted tangent (PathSettings)
   std::string out;                 // CSV of the path, and its .json summary beside it
