@@ -400,7 +400,7 @@ struct SnapCase {
     set.relax_steps = 400000;
   }
   // With crossing on: past where the path without it stopped, every accepted increment passes
-  // the independent check at the Newton tolerance, with eps_a rising.
+  // the independent check at the Newton solver's acceptance (its stall tolerance), with eps_a rising.
   void expect_crossed(const PathResult& on) const {
     EXPECT_EQ(on.end, PathEnd::MaxIncrements) << on.info.message;
     EXPECT_GT(on.relaxations + on.renetworks, 0);
@@ -408,7 +408,7 @@ struct SnapCase {
     EXPECT_GT(on.records.back().q_over_P, off.q_end);
     for (std::size_t k = 1; k < on.records.size(); ++k) {
       const IncrementRecord& x = on.records[k];
-      EXPECT_LT(x.residual, 1e-6) << "increment " << k;
+      EXPECT_LT(x.residual, PathSettings{}.stall_tolerance) << "increment " << k;
       EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
       EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
       EXPECT_GT(x.eps_a, on.records[k - 1].eps_a) << "increment " << k;
@@ -453,7 +453,8 @@ TEST(StaticsPath, StopRequestEndsThePathAtTheLastAcceptedIncrement) {
   raiser.join();
   ASSERT_EQ(stopped.end, PathEnd::Stopped) << stopped.info.message;
   EXPECT_EQ(stopped.info.message, "stop requested");
-  for (std::size_t k = 1; k < stopped.records.size(); ++k) EXPECT_LT(stopped.records[k].residual, 1e-6);
+  for (std::size_t k = 1; k < stopped.records.size(); ++k)
+    EXPECT_LT(stopped.records[k].residual, c.set.stall_tolerance);
   c.set.stop_requested = nullptr;
   c.set.max_increments = static_cast<int>(stopped.records.size()) - 1;
   const PathResult same = run_path(c.s, c.set);
@@ -584,4 +585,35 @@ TEST(StaticsPath, SubSteppingTheLawOverAnIncrementReducesItsError) {
   std::printf("eps_a error at q/P 0.4, dq 0.2: one step %.3e, four %.3e\n", e1, e4);
   EXPECT_GT(e1, 1e-3);
   EXPECT_LT(e4, 0.5 * e1);
+}
+
+// Linear tails at a Coulomb kink (a contact at |ft| = mu fn flipping between sticking and sliding,
+// so that Newton and the continuation gain less than half a digit per iteration) are accepted
+// below PathSettings::stall_tolerance, by the continuation as by Newton. On the bidisperse A
+// state, at the former tolerance (1e-6) such tails and the halvings after them cost more than
+// twice the iterations; the equilibria accepted either way are the same path.
+TEST(StaticsPath, TailsStalledAtAKinkAreAcceptedBelowTheStallTolerance) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/poly/A-bidisperse-1-100000.state");
+  PathSettings set;
+  set.q_max = 0.8;
+  set.dq = 0.1;
+  const PathResult loose = run_path(s, set);
+  set.stall_tolerance = 1e-6;  // the former default
+  const PathResult exact = run_path(s, set);
+  for (const PathResult* r : {&loose, &exact}) {
+    ASSERT_EQ(r->end, PathEnd::ReachedQmax) << r->info.message;
+    for (std::size_t k = 1; k < r->records.size(); ++k) {
+      EXPECT_LT(r->records[k].residual, PathSettings{}.stall_tolerance) << "increment " << k;
+      EXPECT_LE(r->records[k].coulomb_excess, 1e-9);
+      EXPECT_GE(r->records[k].min_slip_work, -1e-12);
+    }
+  }
+  std::printf("continuation iterations: stall tolerance %.0e %d, 1e-6 %d; Newton %d, %d\n",
+              PathSettings{}.stall_tolerance, loose.continuation_iterations, exact.continuation_iterations,
+              loose.newton_iterations, exact.newton_iterations);
+  // Measured: 29 + 107 against 80 + 241 iterations.
+  EXPECT_LT(loose.continuation_iterations + loose.newton_iterations,
+            0.6 * (exact.continuation_iterations + exact.newton_iterations));
+  const double e = exact.records.back().eps_a;
+  EXPECT_NEAR(loose.records.back().eps_a, e, 1e-3 * e);
 }

@@ -397,6 +397,11 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
     }
     // Less damping after every success, faster than the residual falls when it falls slowly (a
     // long motion along a soft mode needs a small delta even though the residual hardly changes).
+    // Stalled below the acceptable level, as in Newton: accepted (linear convergence at a kink).
+    if (next.scaled < set.stall_tolerance && next.scaled > 0.5 * t.scaled) {
+      t = std::move(next);
+      break;
+    }
     delta *= std::min(0.5, next.merit / t.merit);
     if (delta < 1e-8) delta = 0;
     t = std::move(next);

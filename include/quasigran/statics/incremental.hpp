@@ -56,11 +56,12 @@ struct PathSettings {
   std::vector<double> unload_at; // q/P turning points: unload to q = 0, then load again
   int max_increments = 100000;
   double tolerance = 1e-9;       // Newton: max scaled residual (force / a^2 P, torque / a^3 P, stress / P)
-  // Accepted when Newton and the continuation stall (no descent at a kink of the Coulomb
-  // projection: a contact exactly at |ft| = mu fn flipping between sticking and sliding): still
-  // 100x below SPEC's 1e-4; a tighter value stops weakly coordinated paths early
-  // (docs/static-solver.md, "Soft modes and pseudo-transient continuation").
-  double stall_tolerance = 1e-6;
+  // Accepted when Newton or the continuation stalls below it (linear convergence, the residual
+  // falling by less than half per iteration, at a kink of the Coulomb projection: a contact at
+  // |ft| = mu fn flipping between sticking and sliding): 10x below SPEC's 1e-4. Tighter values
+  // cost iterations on such tails (1e-6: 3.3x the CPU of a prepared 4000-grain A path) and stop
+  // weakly coordinated paths early (1e-7); docs/static-solver.md, "Stalls at a kink".
+  double stall_tolerance = 1e-5;
   int max_iterations = 25;
   // Pseudo-transient continuation when Newton's line search stalls (incremental.cpp): initial
   // damping (relative to the tangent's diagonal) and iteration budget; 0 iterations: off.
