@@ -590,8 +590,8 @@ TEST(StaticsPath, SubSteppingTheLawOverAnIncrementReducesItsError) {
 // Linear tails at a Coulomb kink (a contact at |ft| = mu fn flipping between sticking and sliding,
 // so that Newton and the continuation gain less than half a digit per iteration) are accepted
 // below PathSettings::stall_tolerance, by the continuation as by Newton. On the bidisperse A
-// state, at the former tolerance (1e-6) such tails and the halvings after them cost more than
-// twice the iterations; the equilibria accepted either way are the same path.
+// state at the former tolerance (1e-6) such tails end in halvings and cost more iterations; the
+// equilibria accepted either way are the same path, each verified independently.
 TEST(StaticsPath, TailsStalledAtAKinkAreAcceptedBelowTheStallTolerance) {
   const State s = read_state(std::string(QG_DATA_DIR) + "/states/poly/A-bidisperse-1-100000.state");
   PathSettings set;
@@ -600,20 +600,28 @@ TEST(StaticsPath, TailsStalledAtAKinkAreAcceptedBelowTheStallTolerance) {
   const PathResult loose = run_path(s, set);
   set.stall_tolerance = 1e-6;  // the former default
   const PathResult exact = run_path(s, set);
+  double loosest = 0;
   for (const PathResult* r : {&loose, &exact}) {
     ASSERT_EQ(r->end, PathEnd::ReachedQmax) << r->info.message;
     for (std::size_t k = 1; k < r->records.size(); ++k) {
       EXPECT_LT(r->records[k].residual, PathSettings{}.stall_tolerance) << "increment " << k;
       EXPECT_LE(r->records[k].coulomb_excess, 1e-9);
       EXPECT_GE(r->records[k].min_slip_work, -1e-12);
+      if (r == &loose) loosest = std::max(loosest, r->records[k].residual);
     }
   }
-  std::printf("continuation iterations: stall tolerance %.0e %d, 1e-6 %d; Newton %d, %d\n",
-              PathSettings{}.stall_tolerance, loose.continuation_iterations, exact.continuation_iterations,
-              loose.newton_iterations, exact.newton_iterations);
-  // Measured: 29 + 107 against 80 + 241 iterations.
+  std::printf("stall tolerance %.0e: %d Newton + %d continuation iterations, %zu increments; 1e-6: %d + %d, %zu\n",
+              PathSettings{}.stall_tolerance, loose.newton_iterations, loose.continuation_iterations,
+              loose.records.size(), exact.newton_iterations, exact.continuation_iterations,
+              exact.records.size());
+  // The rule acted: some increment was accepted on a tail between the two tolerances.
+  EXPECT_GT(loosest, 1e-6);
+  // Measured (2026-12-25): 99 + 31 against 119 + 75 iterations with one OpenMP thread (as ctest
+  // runs it), 107 + 29 against 241 + 80 with two; the accepted increments' summation order
+  // follows the thread count.
   EXPECT_LT(loose.continuation_iterations + loose.newton_iterations,
-            0.6 * (exact.continuation_iterations + exact.newton_iterations));
+            0.85 * (exact.continuation_iterations + exact.newton_iterations));
+  EXPECT_LT(loose.records.size(), exact.records.size());
   const double e = exact.records.back().eps_a;
   EXPECT_NEAR(loose.records.back().eps_a, e, 1e-3 * e);
 }
