@@ -5,6 +5,8 @@
 #include "quasigran/md/prepare.hpp"
 
 #include <gtest/gtest.h>
+#include <algorithm>
+#include <vector>
 
 #include <filesystem>
 #include <fstream>
@@ -108,14 +110,23 @@ TEST(Prepare, UnfinishedStageIsKeptAndResumed) {
   EXPECT_EQ(done[0].file, final_path);
   EXPECT_FALSE(fs::exists(cut[0].file));  // the unfinished state is gone once finished
   EXPECT_LT(residuals(read_state(final_path), 100e3).max_force, 1e-4);
-  // Continued, not restarted: the second run's history starts (its first row is the state it
-  // starts from) exactly at the partial state's time; a restart from the gas would start at 0.
+  // Continued, not restarted, and the history is the whole stage's: the cut run's rows (from 0),
+  // then the resumed run's, which start past the partial state's time (a restart from the gas
+  // would start at 0 again); times increase throughout.
   std::ifstream history(final_path.substr(0, final_path.size() - 6) + ".history.csv");
-  std::string header, first_row;
-  std::getline(history, header);
-  std::getline(history, first_row);
+  std::string line;
+  std::getline(history, line);
+  EXPECT_EQ(line, md::kHistoryHeader);
+  std::vector<double> times;
+  while (std::getline(history, line)) times.push_back(std::stod(line.substr(0, line.find(','))));
   ASSERT_GT(partial.time, 0.0);
-  EXPECT_EQ(std::stod(first_row.substr(0, first_row.find(','))), partial.time);
+  ASSERT_GE(times.size(), 3u);
+  EXPECT_LT(times.front(), 0.1 * partial.time);
+  const auto resumed = std::find_if(times.begin(), times.end(), [&](double t) { return t > partial.time; });
+  ASSERT_NE(resumed, times.end());
+  EXPECT_NE(resumed, times.begin());
+  EXPECT_LE(*(resumed - 1), partial.time);
+  for (std::size_t k = 1; k < times.size(); ++k) EXPECT_GT(times[k], times[k - 1]) << "row " << k;
 }
 
 // The shipped 500-grain ladders (data/states, made by `quasigran prepare`): A is much better

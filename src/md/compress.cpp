@@ -4,7 +4,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <fstream>
+#include <limits>
 #include <ostream>
+#include <string>
+#include <vector>
 
 namespace qg::md {
 
@@ -34,13 +38,33 @@ CompressResult compress_isotropic(State& state, double pressure, const Settings&
   return out;
 }
 
-void write_history_csv(const std::vector<HistoryRow>& rows, const std::string& path) {
+namespace {
+// The data rows of a history CSV written by write_history_csv (empty if there is none, or if
+// its header is not ours), and the time of its last row.
+std::vector<std::string> history_rows(const std::string& path, double& last_time) {
+  std::vector<std::string> rows;
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line) || line != kHistoryHeader) return rows;
+  while (std::getline(in, line))
+    if (!line.empty()) rows.push_back(line);
+  if (!rows.empty()) last_time = std::stod(rows.back().substr(0, rows.back().find(',')));
+  return rows;
+}
+}  // namespace
+
+void write_history_csv(const std::vector<HistoryRow>& rows, const std::string& path, bool append) {
+  double last_time = -std::numeric_limits<double>::infinity();
+  const std::vector<std::string> earlier = append ? history_rows(path, last_time) : std::vector<std::string>{};
   write_file_atomic(path, [&](std::ostream& out) {
-    out << "time,solid_fraction,pressure,z,kinetic_energy\n";
-    for (const auto& r : rows)
+    out << kHistoryHeader << '\n';
+    for (const auto& line : earlier) out << line << '\n';
+    for (const auto& r : rows) {
+      if (!(r.time > last_time)) continue;  // a resumed run's first row repeats the last one
       out << format_double(r.time) << ',' << format_double(r.solid_fraction) << ','
           << format_double(r.pressure) << ',' << format_double(r.z) << ','
           << format_double(r.kinetic_energy) << '\n';
+    }
   });
 }
 

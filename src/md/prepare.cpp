@@ -69,9 +69,10 @@ double mix_elastic_gas(State& state, double target, std::uint64_t seed) {
 namespace {
 
 // Compresses `state` to `pressure` with `mu` during the stage; the written state carries the
-// options' material (mu = 0.3) whatever the stage used.
+// options' material (mu = 0.3) whatever the stage used. A resumed stage adds its rows to the
+// history the cut run wrote.
 PreparedState run_stage(State& state, double pressure, double mu, const PrepareSettings& o,
-                        const std::string& path) {
+                        const std::string& path, bool resumed) {
   PreparedState out;
   out.pressure = pressure;
   state.material.mu = mu;
@@ -89,7 +90,7 @@ PreparedState run_stage(State& state, double pressure, double mu, const PrepareS
   const fs::path p(path);
   out.file = out.equilibrium ? path : (p.parent_path() / (p.stem().string() + ".unfinished.state")).string();
   write_state(state, out.file);
-  write_history_csv(r.history, (p.parent_path() / (p.stem().string() + ".history.csv")).string());
+  write_history_csv(r.history, (p.parent_path() / (p.stem().string() + ".history.csv")).string(), resumed);
   if (out.equilibrium && fs::exists(path.substr(0, path.size() - 6) + ".unfinished.state"))
     fs::remove(path.substr(0, path.size() - 6) + ".unfinished.state");
   out.stats = describe(state);
@@ -209,7 +210,7 @@ std::vector<PreparedState> prepare(const PrepareSettings& o) {
       st.resumed = resume;
       o.on_stage(st);
     }
-    PreparedState r = run_stage(state, P, mu, o, path);
+    PreparedState r = run_stage(state, P, mu, o, path, resume);
     done.push_back(r);
     if (!r.equilibrium) break;
   }

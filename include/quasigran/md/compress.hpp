@@ -38,7 +38,10 @@ constexpr double kSettleInertia = 1e-3;
 CompressResult compress_isotropic(State& state, double pressure, const Settings& settings,
                                   const RunSettings& options);
 
-// CSV with a header line: time,solid_fraction,pressure,z,kinetic_energy.
-void write_history_csv(const std::vector<HistoryRow>& rows, const std::string& path);
+// CSV with a header line: time,solid_fraction,pressure,z,kinetic_energy. With `append`, the rows
+// of an existing history at `path` are kept and only the later rows (time past its last) added:
+// a resumed compression's file holds the whole history.
+inline constexpr const char* kHistoryHeader = "time,solid_fraction,pressure,z,kinetic_energy";
+void write_history_csv(const std::vector<HistoryRow>& rows, const std::string& path, bool append = false);
 
 }  // namespace qg::md
