@@ -369,12 +369,14 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
                   NewtonOutcome& res) {
   Trial& t = res.trial;
   double delta = set.continuation_damping;
-  // Given up early (the increment is then halved) when the damping has to grow past 1e4 (no
-  // step, however short, lowers the residual: a kink or no equilibrium nearby) or when 25
-  // iterations did not halve the residual (a crawl that the budget would not finish).
+  // Given up early (the increment is then halved) when the damping has to grow past
+  // PathSettings::continuation_max_damping (no step, however short, lowers the residual: a kink
+  // or no equilibrium nearby) or when 25 iterations did not halve the residual (a crawl that the
+  // budget would not finish).
   std::vector<double> history{t.merit};  // the current point's merit at every iteration, rejected ones too
   Trial best = t;                         // lowest max residual seen (the convergence test's norm)
-  for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance && delta <= 1e4; ++it) {
+  for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance && delta <= set.continuation_max_damping;
+       ++it) {
     if (history.size() > 25 && t.merit > 0.5 * history[history.size() - 26]) break;
     if (stop_raised(set)) {
       res.stopped = true;

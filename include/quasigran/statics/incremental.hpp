@@ -67,6 +67,13 @@ struct PathSettings {
   // damping (relative to the tangent's diagonal) and iteration budget; 0 iterations: off.
   double continuation_damping = 1.0;
   int continuation_iterations = 200;
+  // The continuation gives up (the increment is halved) when a rejected step would need more
+  // damping than this: past ~1e2 the step's direction is that of the diagonally scaled residual
+  // and only its length still shrinks, so a direction that did not lower the residual at 1/256 of
+  // it does not at 1/10 000 either (no step was accepted above 128 on a prepared 4000-grain path;
+  // the earlier 1e4 spent 8-20% of the continuation's iterations there, same paths:
+  // docs/log/2026-12-25-prepared-4000-speed.md).
+  double continuation_max_damping = 300;
   int max_halvings = 8;
   // Stress control: when an increment fails after max_halvings, continue with axial-strain
   // increments sized to the load step (strain control finds the equilibria near a peak that the
