@@ -3,6 +3,7 @@
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/amg.hpp"
 #include "quasigran/statics/incremental.hpp"
+#include "quasigran/statics/tangent.hpp"
 
 #include <gtest/gtest.h>
 
@@ -55,5 +56,5 @@ TEST(StaticsAmg, AutoKeepsTheFactorOnASmallNetworkAndSaysSo) {
   ASSERT_EQ(r.end, PathEnd::ReachedQmax) << r.info.message;
   EXPECT_EQ(r.preconditioner, Preconditioner::Cholmod);
   EXPECT_GT(r.factor_nonzeros, 1e5);
-  EXPECT_LT(r.factor_nonzeros, 5e7);
+  EXPECT_LT(r.factor_nonzeros, TangentSolverSettings{}.amg_above_factor_nonzeros);
 }

@@ -136,7 +136,8 @@ namespace {
 
 // GMRES with the given preconditioner against a dense LU of the consistent tangent; `used`: the
 // one Auto must resolve to with that threshold.
-void check_against_direct_solve(Preconditioner preconditioner, Preconditioner used, double amg_above = 5e7) {
+void check_against_direct_solve(Preconditioner preconditioner, Preconditioner used,
+                                double amg_above = TangentSolverSettings{}.amg_above_factor_nonzeros) {
   const Network net = mixed_network();
   const TangentAssembler assembler(net);
   SparseMatrix exact, approx;
