@@ -150,7 +150,7 @@ Command add_static_command(CLI::App& app) {
   cmd->add_option("--preconditioner", o.preconditioner,
                   "GMRES's preconditioner: cholmod (a factor of the tangent's symmetric part), amg (hypre "
                   "BoomerAMG; faster on large well-coordinated networks, slower on weak ones) or auto (the "
-                  "factor unless CHOLMOD predicts more than 2e6 entries in it, about 1000 grains; then amg)")
+                  "factor unless CHOLMOD predicts more than 1e6 entries in it, about 700 grains; then amg)")
       ->capture_default_str();
   cmd->add_option("--crossing", o.crossing,
                   "how a snap-through is crossed: md (relaxation of the network) or energy (Ipopt's minimizer "
