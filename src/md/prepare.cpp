@@ -68,6 +68,13 @@ double mix_elastic_gas(State& state, double target, std::uint64_t seed) {
 
 namespace {
 
+// Where a stage whose budget ran out keeps its state: P-S-PRESSURE.unfinished.state beside
+// `path` (P-S-PRESSURE.state); the next run resumes from it.
+std::string unfinished_path(const std::string& path) {
+  const fs::path p(path);
+  return (p.parent_path() / (p.stem().string() + ".unfinished.state")).string();
+}
+
 // Compresses `state` to `pressure` with `mu` during the stage; the written state carries the
 // options' material (mu = 0.3) whatever the stage used. A resumed stage adds its rows to the
 // history the cut run wrote.
@@ -88,11 +95,10 @@ PreparedState run_stage(State& state, double pressure, double mu, const PrepareS
   out.equilibrium = r.info.ok();
   out.info = r.info;
   const fs::path p(path);
-  out.file = out.equilibrium ? path : (p.parent_path() / (p.stem().string() + ".unfinished.state")).string();
+  out.file = out.equilibrium ? path : unfinished_path(path);
   write_state(state, out.file);
   write_history_csv(r.history, (p.parent_path() / (p.stem().string() + ".history.csv")).string(), resumed);
-  if (out.equilibrium && fs::exists(path.substr(0, path.size() - 6) + ".unfinished.state"))
-    fs::remove(path.substr(0, path.size() - 6) + ".unfinished.state");
+  if (out.equilibrium && fs::exists(unfinished_path(path))) fs::remove(unfinished_path(path));
   out.stats = describe(state);
   return out;
 }
@@ -152,10 +158,7 @@ std::vector<PreparedState> prepare(const PrepareSettings& o) {
   }
   fs::create_directories(o.out_dir);
   const auto path_of = [&](double P) { return (fs::path(o.out_dir) / state_file_name(o.protocol, o.seed, P)).string(); };
-  const auto unfinished_of = [&](double P) {
-    const std::string p = path_of(P);
-    return p.substr(0, p.size() - 6) + ".unfinished.state";
-  };
+  const auto unfinished_of = [&](double P) { return unfinished_path(path_of(P)); };
 
   std::vector<PreparedState> done;
   State state;

@@ -55,12 +55,10 @@ class TangentAssembler {
 
 struct TangentSolverSettings {
   Preconditioner preconditioner = Preconditioner::Cholmod;
-  // Preconditioner::Auto: AMG above this nnz(L), about 700 grains. 500-grain packings have 4-7e5
-  // (the two alike on A states, CHOLMOD 2.2x faster on a C state), a 1000-grain A state 2.0e6 (AMG
-  // 1.7x faster), a 2000-grain one 5.4e6 (AMG 2.1x faster), 4000-grain ones 0.8-1.5e7 (AMG 2.2-7.5x faster on A states, including one made
-  // by LAMMPS, and 1.26x on a replicated C state; CHOLMOD 1.7x faster on a polydisperse C state past
-  // its first snaps), 32 000-grain ones ~3e8 (AMG 5.8x faster, 5x less memory).
-  // docs/static-solver.md, "Which preconditioner".
+  // Preconditioner::Auto: AMG above this predicted nnz(L), about 700 grains: the shipped 500-grain
+  // packings (at most 6.6e5) keep the factor, larger ones take AMG, which was faster on most
+  // networks of 1000 grains and more (the pairs measured, and the one it loses:
+  // docs/static-solver.md, "Which preconditioner").
   double amg_above_factor_nonzeros = 1e6;
   // Bytes a CHOLMOD factor may take (0: this machine's physical memory). A pattern whose
   // predicted factor is larger (or past 32-bit indices) is refused with Cholmod, goes to AMG with Auto.
