@@ -467,24 +467,24 @@ TEST(StaticsPath, StopRequestEndsThePathAtTheLastAcceptedIncrement) {
               stopped.relaxations);
 }
 
-// Where a crossing's MD ran out of steps, what MD left decides the end: lateral stresses lost past
-// the peak is the network lost (its limit load the peak); at rest within the SPEC's 1e-4 but not
+// Where a crossing's MD ran out of steps, what MD left decides the end: lateral stresses lost once
+// a load was carried, from the peak or past it, is the network lost (its limit load the peak:
+// StaticsPath.ANetworkLostFromItsPeakEndsAtThatLimitLoad); at rest within the SPEC's 1e-4 but not
 // within the crossing's tighter tolerance, after a peak, the network creeps (a limit load: the
 // bidisperse C state of docs/static-solver.md ended so, max force 9.6e-5); anything else is no
 // equilibrium.
 TEST(StaticsPath, FailedCrossingEndsByWhatMdLeft) {
   const double tol = 1e-4;
-  EXPECT_EQ(failed_crossing_end(0, 0, 1.0, 0.043, 0.066, tol), PathEnd::NetworkLost);
-  EXPECT_EQ(failed_crossing_end(0, 0, 0.5, 0.043, 0.066, tol), PathEnd::NetworkLost);
-  EXPECT_EQ(failed_crossing_end(0, 0, 0.49, 0.043, 0.066, tol), PathEnd::NoEquilibrium);
-  EXPECT_EQ(failed_crossing_end(0, 0, 1.0, 0.066, 0.066, tol), PathEnd::NoEquilibrium);  // at the peak: no drop yet
-  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 2e-5, 0.2289, 0.2289, tol), PathEnd::LimitLoad);
-  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 2e-5, 0.2200, 0.2289, tol), PathEnd::LimitLoad);
-  EXPECT_EQ(failed_crossing_end(1.2e-4, 3e-5, 2e-5, 0.2289, 0.2289, tol), PathEnd::NoEquilibrium);
-  EXPECT_EQ(failed_crossing_end(9.6e-5, 1.2e-4, 2e-5, 0.2289, 0.2289, tol), PathEnd::NoEquilibrium);
-  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 1.2e-4, 0.2289, 0.2289, tol), PathEnd::NoEquilibrium);
-  EXPECT_EQ(failed_crossing_end(5e-5, 5e-5, 5e-5, 0, 0, tol), PathEnd::NoEquilibrium);  // no peak yet
-  EXPECT_EQ(failed_crossing_end(5e-5, 5e-5, 5e-5, 0.1, 0.1, 1e-5), PathEnd::NoEquilibrium);  // a tighter check
+  EXPECT_EQ(failed_crossing_end(0, 0, 0.5, 0.066, tol), PathEnd::NetworkLost);
+  EXPECT_EQ(failed_crossing_end(0, 0, 0.49, 0.066, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(0, 0, 1.0, 0.066, tol), PathEnd::NetworkLost);  // lost from the peak itself
+  EXPECT_EQ(failed_crossing_end(0, 0, 1.0, 0.0, tol), PathEnd::NoEquilibrium);  // no load carried yet
+  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 2e-5, 0.2289, tol), PathEnd::LimitLoad);
+  EXPECT_EQ(failed_crossing_end(1.2e-4, 3e-5, 2e-5, 0.2289, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(9.6e-5, 1.2e-4, 2e-5, 0.2289, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(9.6e-5, 3e-5, 1.2e-4, 0.2289, tol), PathEnd::NoEquilibrium);
+  EXPECT_EQ(failed_crossing_end(5e-5, 5e-5, 5e-5, 0, tol), PathEnd::NoEquilibrium);  // no peak yet
+  EXPECT_EQ(failed_crossing_end(5e-5, 5e-5, 5e-5, 0.1, 1e-5), PathEnd::NoEquilibrium);  // a tighter check
 }
 
 // MD NCC's triaxial test of `s` at I = 1e-5 to `strain_max` (rows every `record_strain`; 0: the
@@ -556,6 +556,29 @@ TEST(StaticsPath, LoosePolydisperseStateEndsAtMdNccsPeak) {
   for (std::size_t k = 1; k < r.records.size(); ++k) EXPECT_LT(r.records[k].residual, 1e-4) << "increment " << k;
 }
 
+// A network that comes apart in one snap from the top of its path (a polydisperse protocol C
+// state, not among those the crossing was tuned on): the MD crossing finds the lateral stresses
+// lost, as MD NCC's sample_lost, and the path ends as a network lost at that peak, not as "no
+// equilibrium". MD NCC on the same state loses the sample too, near the same load.
+TEST(StaticsPath, ANetworkLostFromItsPeakEndsAtThatLimitLoad) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/poly/C-uniform-4-100000.state");
+  const md::TriaxialResult md = md_ncc(s, 2e-3);
+  const double md_peak = md.summary()["peak_q_over_P"].get<double>();
+  PathSettings set;
+  set.q_max = 3;
+  set.dq = 0.1;
+  set.progress_seconds = 0;
+  set.certify_failure = false;
+  const PathResult r = run_path(s, set);
+  std::printf("static %s at q/P peak %.4f (MD NCC at I = 1e-5: %.4f, %s)\n", to_string(r.end), r.q_peak, md_peak,
+              md::to_string(md.end));
+  EXPECT_EQ(md.end, md::TriaxialEnd::SampleLost);
+  EXPECT_EQ(r.end, PathEnd::NetworkLost) << r.info.message;
+  EXPECT_EQ(to_status(r.end), Status::Success);
+  EXPECT_NEAR(r.q_peak, md_peak, 0.02);
+  for (std::size_t k = 1; k < r.records.size(); ++k) EXPECT_LT(r.records[k].residual, 1e-4) << "increment " << k;
+}
+
 // The contact law in sub-steps over each increment (PathSettings::law_substeps) integrates the
 // tangential force as MD does, step by step, where one step takes KT at the end of the increment:
 // the path's error against a fine path falls (measured on this state, q/P 0.8: dq 0.2 3.5e-3 with
@@ -624,4 +647,29 @@ TEST(StaticsPath, TailsStalledAtAKinkAreAcceptedBelowTheStallTolerance) {
   EXPECT_LT(loose.records.size(), exact.records.size());
   const double e = exact.records.back().eps_a;
   EXPECT_NEAR(loose.records.back().eps_a, e, 1e-3 * e);
+}
+
+// The continuation gives up at PathSettings::continuation_max_damping (300): a step rejected
+// there only gets shorter along the same direction at more damping, so the former limit (1e4)
+// spent iterations that were never accepted. On the 250-grain packing past its takeover to the
+// limit load the two limits accept the same increments (measured: 485 against 528 continuation
+// iterations).
+TEST(StaticsPath, TheContinuationsDampingLimitChangesNoAcceptedIncrement) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/packings/mu03-250.state");
+  PathSettings set;
+  set.q_max = 0.2;
+  set.dq = 0.025;
+  const PathResult now = run_path(s, set);
+  set.continuation_max_damping = 1e4;  // the former limit
+  const PathResult before = run_path(s, set);
+  ASSERT_EQ(now.end, before.end) << now.info.message << " / " << before.info.message;
+  ASSERT_EQ(now.records.size(), before.records.size());
+  for (std::size_t k = 0; k < now.records.size(); ++k) {
+    EXPECT_NEAR(now.records[k].eps_a, before.records[k].eps_a, 1e-12 * std::abs(before.records[k].eps_a)) << k;
+    EXPECT_NEAR(now.records[k].q_over_P, before.records[k].q_over_P, 1e-12) << k;
+    EXPECT_LT(now.records[k].residual, set.verify_tol) << k;
+  }
+  std::printf("continuation iterations: limit 300 %d, 1e4 %d\n", now.continuation_iterations,
+              before.continuation_iterations);
+  EXPECT_LT(now.continuation_iterations, before.continuation_iterations);
 }

@@ -43,12 +43,13 @@ const char* to_string(PathEnd e) {
   return "?";
 }
 
-PathEnd failed_crossing_end(double force, double torque, double stress, double q, double q_peak, double verify_tol) {
-  // Lateral stresses off by half of P past the peak: the network came apart, its limit load is
-  // the peak. Within the SPEC's equilibrium tolerance but not at rest by the crossing's after the
-  // whole MD budget: the network creeps at fixed strain, the end of the fixed network's
+PathEnd failed_crossing_end(double force, double torque, double stress, double q_peak, double verify_tol) {
+  // Lateral stresses off by half of P once a load was carried: the network came apart (as MD
+  // NCC's sample_lost), its limit load is the peak, whether the snap started from the peak itself
+  // or from below it. Within the SPEC's equilibrium tolerance but not at rest by the crossing's
+  // after the whole MD budget: the network creeps at fixed strain, the end of the fixed network's
   // quasistatic path. Otherwise the relaxation just did not settle.
-  if (stress >= md::TriaxialSettings{}.lost_stress_error && q < q_peak) return PathEnd::NetworkLost;
+  if (stress >= md::TriaxialSettings{}.lost_stress_error && q_peak > 0) return PathEnd::NetworkLost;
   if (force < verify_tol && torque < verify_tol && stress < verify_tol && q_peak > 0) return PathEnd::LimitLoad;
   return PathEnd::NoEquilibrium;
 }
@@ -1189,7 +1190,7 @@ bool PathRunner::cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps)
     return false;
   }
   if (cr.md_failed) {
-    out_.end = failed_crossing_end(cr.report.force, cr.report.torque, cr.report.stress, q_, out_.q_peak,
+    out_.end = failed_crossing_end(cr.report.force, cr.report.torque, cr.report.stress, out_.q_peak,
                                    set_.verify_tol);
     const bool lost = out_.end == PathEnd::NetworkLost, creeps = out_.end == PathEnd::LimitLoad;
     char buf[500];

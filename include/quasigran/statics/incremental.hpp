@@ -70,9 +70,8 @@ struct PathSettings {
   // The continuation gives up (the increment is halved) when a rejected step would need more
   // damping than this: past ~1e2 the step's direction is that of the diagonally scaled residual
   // and only its length still shrinks, so a direction that did not lower the residual at 1/256 of
-  // it does not at 1/10 000 either (no step was accepted above 128 on a prepared 4000-grain path;
-  // the earlier 1e4 spent 8-20% of the continuation's iterations there, same paths:
-  // docs/log/2026-12-25-prepared-4000-speed.md).
+  // it does not at 1/10 000 either (docs/static-solver.md, "Soft modes and pseudo-transient
+  // continuation").
   double continuation_max_damping = 300;
   int max_halvings = 8;
   // Stress control: when an increment fails after max_halvings, continue with axial-strain
@@ -174,13 +173,14 @@ const char* to_string(PathEnd e);
 // The path ended at the network's own limit (LimitLoad, NetworkLost): q_peak is its limit load.
 inline bool limit_end(PathEnd e) { return e == PathEnd::LimitLoad || e == PathEnd::NetworkLost; }
 Status to_status(PathEnd e);
-// The end of a path whose snap crossing ran out of MD steps before the network came to rest, at
-// q/P q after the peak q_peak (0: none yet), MD having left max force `force` (a^2 P), torque
+// The end of a path whose snap crossing ran out of MD steps before the network came to rest,
+// the peak so far q_peak (0: none yet), MD having left max force `force` (a^2 P), torque
 // (a^3 P) and lateral stress error `stress` (P): NetworkLost when the lateral stresses are lost
-// past the peak (stress >= md::TriaxialSettings::lost_stress_error, md triax's sample_lost);
-// LimitLoad when all three are inside the SPEC tolerance verify_tol after a peak (the network
-// creeps at fixed strain: no static equilibrium near, MD NCC flows there); else NoEquilibrium.
-PathEnd failed_crossing_end(double force, double torque, double stress, double q, double q_peak, double verify_tol);
+// once a load was carried, from the peak itself or past it (stress >=
+// md::TriaxialSettings::lost_stress_error, md triax's sample_lost); LimitLoad when all three are
+// inside the SPEC tolerance verify_tol after a peak (the network creeps at fixed strain: no static
+// equilibrium near, MD NCC flows there); else NoEquilibrium.
+PathEnd failed_crossing_end(double force, double torque, double stress, double q_peak, double verify_tol);
 
 // Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the
 // network at the last accepted state (capacity.hpp), which tells the network's failure from the
