@@ -534,26 +534,40 @@ TEST(StaticsPath, CrossedSnapsStayOnTheMdNccPath) {
   EXPECT_GT(a, 2 * g);
 }
 
-// The loose polydisperse state of issue 14 (a gas compressed with friction: z* 4.72, 14% rattlers,
-// data/states/README.md): its fixed network fails by snaps and comes apart. The static path ends
-// at its limit load (or where the network comes apart past it), at MD NCC's peak on the same
-// network within 0.01, every increment verified.
-TEST(StaticsPath, LoosePolydisperseStateEndsAtMdNccsPeak) {
-  const State s = read_state(std::string(QG_DATA_DIR) + "/states/poly/D-uniform-2-100000.state");
+// A shipped state (data/states/...) loaded to its limit: MD NCC at I = 1e-5 and the static path
+// (dq 0.1, to q/P 3) on the same network, every increment of the path verified.
+struct LimitAgainstMd {
+  md::TriaxialEnd md_end;
+  double md_peak;
+  PathResult path;
+};
+LimitAgainstMd limit_against_md_ncc(const std::string& state) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/" + state);
   const md::TriaxialResult md = md_ncc(s, 2e-3);
-  const double md_peak = md.summary()["peak_q_over_P"].get<double>();
   PathSettings set;
   set.q_max = 3;
   set.dq = 0.1;
   set.progress_seconds = 0;
   set.certify_failure = false;
-  const PathResult r = run_path(s, set);
-  std::printf("static %s at q/P peak %.4f (MD NCC at I = 1e-5: %.4f, %s)\n", to_string(r.end), r.q_peak, md_peak,
-              md::to_string(md.end));
+  LimitAgainstMd out{md.end, md.summary()["peak_q_over_P"].get<double>(), run_path(s, set)};
+  std::printf("%s: static %s at q/P peak %.4f (MD NCC at I = 1e-5: %.4f, %s)\n", state.c_str(),
+              to_string(out.path.end), out.path.q_peak, out.md_peak, md::to_string(out.md_end));
+  for (std::size_t k = 1; k < out.path.records.size(); ++k)
+    EXPECT_LT(out.path.records[k].residual, 1e-4) << "increment " << k;
+  return out;
+}
+
+// The loose polydisperse state of issue 14 (a gas compressed with friction: z* 4.72, 14% rattlers,
+// data/states/README.md): its fixed network fails by snaps and comes apart. The static path ends
+// at its limit load (or where the network comes apart past it), at MD NCC's peak on the same
+// network within 0.01, every increment verified.
+TEST(StaticsPath, LoosePolydisperseStateEndsAtMdNccsPeak) {
+  const LimitAgainstMd c = limit_against_md_ncc("poly/D-uniform-2-100000.state");
+  const PathResult& r = c.path;
+  const double md_peak = c.md_peak;
   EXPECT_TRUE(limit_end(r.end)) << r.info.message;
   EXPECT_GT(r.relaxations, 0);
   EXPECT_NEAR(r.q_peak, md_peak, 0.01);
-  for (std::size_t k = 1; k < r.records.size(); ++k) EXPECT_LT(r.records[k].residual, 1e-4) << "increment " << k;
 }
 
 // A network that comes apart in one snap from the top of its path (a polydisperse protocol C
@@ -561,22 +575,11 @@ TEST(StaticsPath, LoosePolydisperseStateEndsAtMdNccsPeak) {
 // lost, as MD NCC's sample_lost, and the path ends as a network lost at that peak, not as "no
 // equilibrium". MD NCC on the same state loses the sample too, near the same load.
 TEST(StaticsPath, ANetworkLostFromItsPeakEndsAtThatLimitLoad) {
-  const State s = read_state(std::string(QG_DATA_DIR) + "/states/poly/C-uniform-4-100000.state");
-  const md::TriaxialResult md = md_ncc(s, 2e-3);
-  const double md_peak = md.summary()["peak_q_over_P"].get<double>();
-  PathSettings set;
-  set.q_max = 3;
-  set.dq = 0.1;
-  set.progress_seconds = 0;
-  set.certify_failure = false;
-  const PathResult r = run_path(s, set);
-  std::printf("static %s at q/P peak %.4f (MD NCC at I = 1e-5: %.4f, %s)\n", to_string(r.end), r.q_peak, md_peak,
-              md::to_string(md.end));
-  EXPECT_EQ(md.end, md::TriaxialEnd::SampleLost);
-  EXPECT_EQ(r.end, PathEnd::NetworkLost) << r.info.message;
-  EXPECT_EQ(to_status(r.end), Status::Success);
-  EXPECT_NEAR(r.q_peak, md_peak, 0.02);
-  for (std::size_t k = 1; k < r.records.size(); ++k) EXPECT_LT(r.records[k].residual, 1e-4) << "increment " << k;
+  const LimitAgainstMd c = limit_against_md_ncc("poly/C-uniform-4-100000.state");
+  EXPECT_EQ(c.md_end, md::TriaxialEnd::SampleLost);
+  EXPECT_EQ(c.path.end, PathEnd::NetworkLost) << c.path.info.message;
+  EXPECT_EQ(to_status(c.path.end), Status::Success);
+  EXPECT_NEAR(c.path.q_peak, c.md_peak, 0.02);
 }
 
 // The contact law in sub-steps over each increment (PathSettings::law_substeps) integrates the
