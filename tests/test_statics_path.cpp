@@ -487,6 +487,44 @@ TEST(StaticsPath, FailedCrossingEndsByWhatMdLeft) {
   EXPECT_EQ(failed_crossing_end(5e-5, 5e-5, 5e-5, 0.1, 1e-5), PathEnd::NoEquilibrium);  // a tighter check
 }
 
+// The continuation's merit counts a stress error as if spread over every grain: an axial stress
+// error x weighs as much as a force error x on every grain, and a residual repeated on a packing's
+// periodic replicas (each grain's rows copied, the stresses the same) has the merit of the
+// original. The maximum, Newton's test, is unchanged by either.
+TEST(StaticsPath, TheMeritWeighsAStressErrorAsIfSpreadOverEveryGrain) {
+  const double a = 1e-3, P = 1e5, V = 2e-6;
+  DofLayout d;
+  d.active = 500;
+  d.rotations = true;
+  d.strains = 3;
+  Eigen::VectorXd stress = Eigen::VectorXd::Zero(d.size()), grains = stress;
+  stress[d.strain(0)] = 0.1 * V * P;
+  for (int k = 0; k < d.active; ++k) grains[d.translation(k) + 1] = 0.1 * a * a * P;
+  const ScaledResidual s = scaled_residual(stress, d, a, P, V), g = scaled_residual(grains, d, a, P, V);
+  EXPECT_NEAR(s.max, 0.1, 1e-12);
+  EXPECT_NEAR(g.max, 0.1, 1e-12);
+  EXPECT_NEAR(s.merit, g.merit, 1e-12 * g.merit);
+
+  // Eight replicas: the grain rows of each copied (a torque error among them), the stress errors
+  // the same (rows V sigma, in a volume 8 V).
+  Eigen::VectorXd one = grains;
+  one[d.rotation(7) + 2] = 0.3 * a * a * a * P;
+  one[d.strain(1)] = -0.02 * V * P;
+  DofLayout d8 = d;
+  d8.active = 8 * d.active;
+  Eigen::VectorXd eight = Eigen::VectorXd::Zero(d8.size());
+  for (int c = 0; c < 8; ++c)
+    for (int k = 0; k < d.active; ++k) {
+      eight.segment<3>(d8.translation(c * d.active + k)) = one.segment<3>(d.translation(k));
+      eight.segment<3>(d8.rotation(c * d.active + k)) = one.segment<3>(d.rotation(k));
+    }
+  for (int k = 0; k < 3; ++k) eight[d8.strain(k)] = 8 * one[d.strain(k)];  // V sigma: 8 V
+  const ScaledResidual r1 = scaled_residual(one, d, a, P, V), r8 = scaled_residual(eight, d8, a, P, 8 * V);
+  EXPECT_NEAR(r8.merit, r1.merit, 1e-12 * r1.merit);
+  EXPECT_NEAR(r8.max, r1.max, 1e-12 * r1.max);
+  EXPECT_NEAR(r1.max, 0.3, 1e-12);
+}
+
 // MD NCC's triaxial test of `s` at I = 1e-5 to `strain_max` (rows every `record_strain`; 0: the
 // default).
 md::TriaxialResult md_ncc(State s, double strain_max, double record_strain = 0) {

@@ -110,7 +110,7 @@ nlohmann::json to_json(const statics::PathResult& r, const statics::PathSettings
   }
   j["settings"] = {{"control", s.control == statics::PathControl::Stress ? "stress" : "strain"},
                    {"q_max", s.q_max}, {"dq", s.dq}, {"deps", s.deps}, {"unload_at", s.unload_at},
-                   {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings},
+                   {"tolerance", s.tolerance}, {"max_halvings", s.max_halvings}, {"takeover_after_halvings", s.takeover_after_halvings},
                    {"strain_takeover", s.strain_takeover}, {"continuation_budget", s.continuation_iterations},
                    {"relax_steps", s.relax_steps},
                    {"preconditioner", statics::to_string(s.preconditioner)}, {"law_substeps", s.law_substeps},

@@ -68,6 +68,25 @@ Status to_status(PathEnd e) {
   return Status::InvalidInput;
 }
 
+ScaledResidual scaled_residual(const Eigen::VectorXd& R, const DofLayout& d, double a, double P, double volume) {
+  const double fs = 1 / (a * a * P), ts = fs / a, ss = 1 / (volume * P);
+  double worst = 0, sum = 0;
+  for (int ag = 0; ag < d.active; ++ag) {
+    const double f2 = R.segment<3>(d.translation(ag)).squaredNorm() * fs * fs;
+    const double t2 = d.rotations ? R.segment<3>(d.rotation(ag)).squaredNorm() * ts * ts : 0.0;
+    worst = std::max({worst, f2, t2});
+    sum += f2 + t2;
+  }
+  // A stress row counts as if its error were spread over every active grain.
+  const double weight = std::max(1, d.active);
+  for (int k = 0; k < std::min(3, d.strains); ++k) {
+    const double s2 = R[d.strain(k)] * R[d.strain(k)] * ss * ss;
+    worst = std::max(worst, s2);
+    sum += weight * s2;
+  }
+  return {std::sqrt(worst), std::sqrt(sum / std::max(1, d.grain_dofs()))};
+}
+
 namespace {
 
 // The network and the contact histories at the last accepted increment.
@@ -86,7 +105,7 @@ struct Trial {
   std::vector<ContactResponse> out;
   std::vector<Vec3> r;                 // new branch vectors
   double scaled = 0;                   // max scaled residual (the convergence test)
-  double merit = 0;                    // RMS scaled residual (descent test of the continuation)
+  double merit = 0;                    // weighted RMS scaled residual (descent test of the continuation)
   double volume = 0;
 };
 
@@ -168,23 +187,9 @@ Trial evaluate(const Base& b, const Eigen::VectorXd& dq, const Loading& load, do
   t.R = g;
   for (int k = 0; k < 3; ++k) t.R[d.strain(k)] = -virial[k] + t.volume * load.sigma[k];
   if (load.axis1_fixed) t.R[d.strain(0)] = 0;
-  // Scaled residual entries (force / a^2 P, torque / a^3 P, stress / P): their largest per grain
-  // or axis is the convergence test, their RMS the continuation's merit.
-  const double fs = 1 / (a * a * P), ts = fs / a, ss = 1 / (t.volume * P);
-  double worst = 0, sum = 0;
-  for (int ag = 0; ag < d.active; ++ag) {
-    const double f2 = t.R.segment<3>(d.translation(ag)).squaredNorm() * fs * fs;
-    const double t2 = d.rotations ? t.R.segment<3>(d.rotation(ag)).squaredNorm() * ts * ts : 0.0;
-    worst = std::max({worst, f2, t2});
-    sum += f2 + t2;
-  }
-  for (int k = 0; k < 3; ++k) {
-    const double s2 = t.R[d.strain(k)] * t.R[d.strain(k)] * ss * ss;
-    worst = std::max(worst, s2);
-    sum += s2;
-  }
-  t.scaled = std::sqrt(worst);
-  t.merit = std::sqrt(sum / d.size());
+  const ScaledResidual sr = scaled_residual(t.R, d, a, P, t.volume);
+  t.scaled = sr.max;
+  t.merit = sr.merit;
   return t;
 }
 
@@ -1029,6 +1034,7 @@ class PathRunner {
   Outcome increment();
   bool cross_snap(Loading& l, NewtonOutcome& nw, long& relax_md_steps);
   Outcome advance(const Target& tg, const Loading& l, long relax_md_steps);
+  bool takes_over(const NewtonOutcome& nw) const;
   Outcome failed(const NewtonOutcome& nw, const Loading& l, const Target& tg, long relax_md_steps);
   bool record(const NewtonOutcome& nw, const Loading& l, long relax_md_steps);
   bool limit_reached(double q_before, long relax_md_steps);
@@ -1140,7 +1146,9 @@ Outcome PathRunner::increment() {
   NewtonOutcome nw = solver_->solve(l, predictor(l), !after_snap);
   if (nw.stopped) return stopped();
   const int relax_after = last_relaxed_ ? 0 : set_.relax_after_halvings;
-  const int halving_limit = may_relax ? std::min(set_.max_halvings, relax_after) : set_.max_halvings;
+  const int halving_limit = may_relax      ? std::min(set_.max_halvings, relax_after)
+                            : takes_over(nw) ? std::min(set_.max_halvings, set_.takeover_after_halvings)
+                                             : set_.max_halvings;
   long relax_md_steps = 0;
   if (!nw.converged && halvings_ >= halving_limit && solver_->rattlers() > 0) {
     // Grains that carry nothing any more leave the network, and the increment is tried again on
@@ -1248,13 +1256,19 @@ Outcome PathRunner::advance(const Target& tg, const Loading& l, long relax_md_st
   return Outcome::Accepted;
 }
 
+// Whether a stress increment that fails for good gives way to strain increments (the takeover):
+// on loading only, and at the very first increment only where Newton failed to converge (a
+// singular tangent there is a mechanism of the network as given, which strain increments do not
+// remove).
+bool PathRunner::takes_over(const NewtonOutcome& nw) const {
+  const bool can_take_over = out_.records.size() >= 2 || !nw.singular;
+  return !strain_control_ && !takeover_ && set_.strain_takeover && direction_ > 0 && can_take_over;
+}
+
 // An increment that failed for good: stress increments give way to strain increments (the
 // takeover, on loading only), or the path ends and says why.
 Outcome PathRunner::failed(const NewtonOutcome& nw, const Loading& l, const Target& tg, long relax_md_steps) {
-  // At the very first increment only where Newton failed to converge: a singular tangent there
-  // is a mechanism of the network as given, which strain increments do not remove.
-  const bool can_take_over = out_.records.size() >= 2 || !nw.singular;
-  if (!strain_control_ && !takeover_ && set_.strain_takeover && direction_ > 0 && can_take_over) {
+  if (takes_over(nw)) {
     takeover_ = true;  // strain increments from here (to the next turning point): full size
     if (out_.records.size() < 2) initial_E_m_ = network_young_modulus(solver_->base().state);
     if (out_.takeover_q < 0) out_.takeover_q = q_;

@@ -22,6 +22,7 @@
 // relative displacement (non-negative dissipation).
 #include "quasigran/core/solver_info.hpp"
 #include "quasigran/core/state.hpp"
+#include "quasigran/statics/network.hpp"
 #include "quasigran/statics/preconditioner.hpp"
 
 #include <atomic>
@@ -74,6 +75,11 @@ struct PathSettings {
   // continuation").
   double continuation_max_damping = 300;
   int max_halvings = 8;
+  // Halvings of a failing stress increment on loading before strain increments take over (below;
+  // max_halvings where they do not). Near a limit load stress increments succeed a few hundredths
+  // of the load step at a time, and strain increments are cheaper there (docs/static-solver.md,
+  // "The continuation's merit").
+  int takeover_after_halvings = 5;
   // Stress control: when an increment fails after max_halvings, continue with axial-strain
   // increments sized to the load step (strain control finds the equilibria near a peak that the
   // stress-controlled Newton misses) until q/P reaches the target or stops growing (LimitLoad).
@@ -181,6 +187,20 @@ Status to_status(PathEnd e);
 // inside the SPEC tolerance verify_tol after a peak (the network creeps at fixed strain: no static
 // equilibrium near, MD NCC flows there); else NoEquilibrium.
 PathEnd failed_crossing_end(double force, double torque, double stress, double q_peak, double verify_tol);
+
+// An increment's residual R = G^T f - f_ext in the solver's units: forces / a^2 P, torques /
+// a^3 P, stresses / P (the stress rows are V sigma, divided by V). `max` is the largest per grain
+// or axis (Newton's convergence test); `merit` the RMS over the grain unknowns, each stress row
+// added as if its error were spread over every active grain (the pseudo-transient
+// continuation's descent test). Unweighted, three stress rows among ~6N grain
+// rows hardly count: a stress increment's load, all in the axial row, was invisible to the
+// continuation, which then refused the steps that carry it into the grains, and the measure
+// depended on N (a packing and its periodic replicas differ; weighted, they do not).
+struct ScaledResidual {
+  double max = 0;
+  double merit = 0;
+};
+ScaledResidual scaled_residual(const Eigen::VectorXd& R, const DofLayout& d, double a, double P, double volume);
 
 // Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the
 // network at the last accepted state (capacity.hpp), which tells the network's failure from the
