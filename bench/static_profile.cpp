@@ -3,9 +3,9 @@
 // timers and counts: setup, assembly, factorizations, GMRES with its preconditioner solves,
 // residual evaluations, verification, Newton and continuation iterations) and one line per
 // increment (iterations, halvings, GMRES iterations, factorizations, sliding contacts).
-// Usage: static_profile STATE Q_MAX DQ [adaptive=0|1] [amg=0|1]
-// (adaptive=1: PathSettings::adaptive_forcing on; amg=1: PathSettings::preconditioner Amg, amg=0 Cholmod, else Auto; run with
-// OMP_NUM_THREADS=1)
+// Usage: static_profile STATE Q_MAX DQ [adaptive=0|1] [amg=0|1] [substeps=M] [damping=D] [takeover=H]
+// (adaptive=1: PathSettings::adaptive_forcing on; amg=1: PathSettings::preconditioner Amg, amg=0 Cholmod, else Auto;
+// substeps, damping, takeover: law_substeps, continuation_damping, takeover_after_halvings; run with OMP_NUM_THREADS=1)
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/incremental.hpp"
 
@@ -17,7 +17,7 @@
 
 int main(int argc, char** argv) {
   if (argc < 4) {
-    std::fprintf(stderr, "usage: static_profile STATE Q_MAX DQ [adaptive=0|1] [amg=0|1]\n");
+    std::fprintf(stderr, "usage: static_profile STATE Q_MAX DQ [adaptive=0|1] [amg=0|1] [substeps=M] [damping=D] [takeover=H]\n");
     return 1;
   }
   try {
@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
       if (key == "adaptive") set.adaptive_forcing = std::atoi(value.c_str()) != 0;
       else if (key == "amg") set.preconditioner = std::atoi(value.c_str()) != 0 ? qg::statics::Preconditioner::Amg : qg::statics::Preconditioner::Cholmod;
       else if (key == "substeps") set.law_substeps = std::atoi(value.c_str());
+      else if (key == "damping") set.continuation_damping = std::atof(value.c_str());
+      else if (key == "takeover") set.takeover_after_halvings = std::atoi(value.c_str());
       else throw std::runtime_error("unknown setting " + a);
     }
     const qg::statics::PathResult r = qg::statics::StaticPath(set).run(s);
