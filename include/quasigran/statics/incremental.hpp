@@ -76,11 +76,11 @@ struct PathSettings {
   double continuation_max_damping = 300;
   int max_halvings = 8;
   // Halvings of a failing stress increment on loading before strain increments take over (below;
-  // max_halvings where they do not). Near a limit load stress increments succeed a few hundredths
-  // of the load step at a time, and strain increments are cheaper there (docs/static-solver.md,
-  // "The continuation's merit").
+  // max_halvings where they do not), and before grains that carry nothing leave the network there.
+  // Near a limit load stress increments succeed a few hundredths of the load step at a time, and
+  // strain increments are cheaper there (docs/static-solver.md, "The continuation's merit").
   int takeover_after_halvings = 5;
-  // Stress control: when an increment fails after max_halvings, continue with axial-strain
+  // Stress control: when an increment fails after takeover_after_halvings, continue with axial-strain
   // increments sized to the load step (strain control finds the equilibria near a peak that the
   // stress-controlled Newton misses) until q/P reaches the target or stops growing (LimitLoad).
   bool strain_takeover = true;
