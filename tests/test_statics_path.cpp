@@ -106,6 +106,34 @@ TEST(StaticsPath, StressControlEndsAtTheLimitLoadThroughStrainIncrements) {
   EXPECT_DOUBLE_EQ(j["strain_takeover_at"].get<double>(), r.takeover_q);
 }
 
+// The takeover comes after takeover_after_halvings halvings of a failing stress increment: the
+// stress-controlled part of the FCC path ends within one such halved step of the lattice's
+// closed-form failure, never halved deeper, and strain increments carry it to the limit load
+// either way.
+TEST(StaticsPath, StrainIncrementsTakeOverAfterTakeoverAfterHalvings) {
+  const State s = fcc(2, kA, 1e-4 * kA, kMu);
+  double last_takeover = 0;
+  for (int h : {2, 5}) {
+    PathSettings set;
+    set.q_max = 3;
+    set.dq = 0.25;
+    set.takeover_after_halvings = h;
+    const PathResult r = run_path(s, set);
+    EXPECT_EQ(r.end, PathEnd::LimitLoad) << r.info.message;
+    EXPECT_NEAR(r.q_peak, fcc_failure(kMu), 3e-3 * fcc_failure(kMu)) << h;
+    ASSERT_GT(r.takeover_q, 0) << h;
+    EXPECT_LT(r.takeover_q, fcc_failure(kMu));
+    EXPECT_GT(r.takeover_q, fcc_failure(kMu) - set.dq / std::pow(2.0, h)) << h;
+    for (const IncrementRecord& x : r.records) {
+      if (x.q_over_P <= r.takeover_q + 1e-9) {
+        EXPECT_LE(x.halvings, h) << "q/P " << x.q_over_P;
+      }
+    }
+    EXPECT_GT(r.takeover_q, last_takeover);  // fewer halvings, an earlier takeover
+    last_takeover = r.takeover_q;
+  }
+}
+
 // A turning point on the FCC lattice, and the reloading past it: stress increments reach the turn
 // (snapped onto it), unload on the grid of the load step to q = 0, and reload until they fail just
 // below the lattice's capacity, where strain increments carry the path to its limit load (a
