@@ -37,6 +37,17 @@ double fcc_failure(double mu) { return (1 + 3 * mu) / (1 - mu); }
 
 PathResult run_path(const State& s, PathSettings set) { return StaticPath(std::move(set)).run(s); }
 
+// Every record from `from` on passed the independent check: residual below `residual_bound`,
+// forces inside the Coulomb cone, no slip against its friction force.
+void expect_verified(const PathResult& r, double residual_bound, std::size_t from = 0) {
+  for (std::size_t k = from; k < r.records.size(); ++k) {
+    const IncrementRecord& x = r.records[k];
+    EXPECT_LT(x.residual, residual_bound) << "increment " << k;
+    EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
+    EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
+  }
+}
+
 }  // namespace
 
 TEST(StaticsPath, FccFailsAtTheClosedFormLoadWithTwoThirdsOfContactsSliding) {
@@ -434,13 +445,9 @@ struct SnapCase {
     EXPECT_GT(on.relaxations + on.renetworks, 0);
     EXPECT_GT(on.records.size(), off.records.size());
     EXPECT_GT(on.records.back().q_over_P, off.q_end);
-    for (std::size_t k = 1; k < on.records.size(); ++k) {
-      const IncrementRecord& x = on.records[k];
-      EXPECT_LT(x.residual, PathSettings{}.stall_tolerance) << "increment " << k;
-      EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
-      EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
-      EXPECT_GT(x.eps_a, on.records[k - 1].eps_a) << "increment " << k;
-    }
+    expect_verified(on, PathSettings{}.stall_tolerance, 1);
+    for (std::size_t k = 1; k < on.records.size(); ++k)
+      EXPECT_GT(on.records[k].eps_a, on.records[k - 1].eps_a) << "increment " << k;
   }
 };
 
@@ -665,11 +672,7 @@ TEST(StaticsPath, SubSteppingTheLawOverAnIncrementReducesItsError) {
   const PathResult four = run_path(s, set);
   for (const PathResult* r : {&fine, &one, &four}) {
     ASSERT_EQ(r->end, PathEnd::ReachedQmax) << r->info.message;
-    for (const auto& x : r->records) {
-      EXPECT_LE(x.residual, set.verify_tol);
-      EXPECT_LE(x.coulomb_excess, 1e-9);
-      EXPECT_GE(x.min_slip_work, -1e-12);
-    }
+    expect_verified(*r, set.verify_tol);
   }
   const double ref = fine.records.back().eps_a;
   const double e1 = std::abs(one.records.back().eps_a - ref) / ref;
@@ -695,13 +698,9 @@ TEST(StaticsPath, TailsStalledAtAKinkAreAcceptedBelowTheStallTolerance) {
   double loosest = 0;
   for (const PathResult* r : {&loose, &exact}) {
     ASSERT_EQ(r->end, PathEnd::ReachedQmax) << r->info.message;
-    for (std::size_t k = 1; k < r->records.size(); ++k) {
-      EXPECT_LT(r->records[k].residual, PathSettings{}.stall_tolerance) << "increment " << k;
-      EXPECT_LE(r->records[k].coulomb_excess, 1e-9);
-      EXPECT_GE(r->records[k].min_slip_work, -1e-12);
-      if (r == &loose) loosest = std::max(loosest, r->records[k].residual);
-    }
+    expect_verified(*r, PathSettings{}.stall_tolerance, 1);
   }
+  for (std::size_t k = 1; k < loose.records.size(); ++k) loosest = std::max(loosest, loose.records[k].residual);
   std::printf("stall tolerance %.0e: %d Newton + %d continuation iterations, %zu increments; 1e-6: %d + %d, %zu\n",
               PathSettings{}.stall_tolerance, loose.newton_iterations, loose.continuation_iterations,
               loose.records.size(), exact.newton_iterations, exact.continuation_iterations,
@@ -736,8 +735,8 @@ TEST(StaticsPath, TheContinuationsDampingLimitChangesNoAcceptedIncrement) {
   for (std::size_t k = 0; k < now.records.size(); ++k) {
     EXPECT_NEAR(now.records[k].eps_a, before.records[k].eps_a, 1e-12 * std::abs(before.records[k].eps_a)) << k;
     EXPECT_NEAR(now.records[k].q_over_P, before.records[k].q_over_P, 1e-12) << k;
-    EXPECT_LT(now.records[k].residual, set.verify_tol) << k;
   }
+  expect_verified(now, set.verify_tol);
   std::printf("continuation iterations: limit 300 %d, 1e4 %d\n", now.continuation_iterations,
               before.continuation_iterations);
   EXPECT_LT(now.continuation_iterations, before.continuation_iterations);
