@@ -1,0 +1,74 @@
+#!/bin/bash
+# Fixed segments of a static path: the cost of one solver against another on the same problems.
+#
+# A whole static path is chaotic: a variant that changes one accepted increment in its last
+# digits sends every later increment elsewhere, and the path's cost moves by +-20-50% for that
+# alone (docs/log/2026-12-25-fixed-segments.md). Here every variant solves the same segments,
+# each from the same written state:
+#   1. once per OUT: the path of STATE is run by the reference binary (build/bin/quasigran) to
+#      each start q/P with --dq 0.05, and its last state written (OUT/q<start>.state);
+#   2. for each start and each DQ: `BIN static OUT/q<start>.state --q-max start+SPAN --dq DQ`,
+#      into OUT/TAG/; one line per segment (increments, iterations, GMRES iterations, CPU s) and
+#      their sums. Segments whose JSON exists are not rerun.
+# Differences between two variants then come from the segments where they differ, not from the
+# path before them; a segment that halves in one variant and not in the other still dominates.
+#
+#   bench/static_segments.sh STATE OUT TAG [--bin BIN] [--starts "0.4 0.5 0.6 0.7"]
+#       [--dq "0.05 0.1"] [--span 0.1] [--preconditioner amg]
+# Environment variables set by the caller reach BIN (a patched build's switches, OMP_NUM_THREADS
+# is set to 1). Example (the prepared 4000-grain A state, two binaries):
+#   bench/static_segments.sh results/prep4000/A-1-100000.state results/seg base
+#   bench/static_segments.sh results/prep4000/A-1-100000.state results/seg new --bin /tmp/quasigran-new
+set -euo pipefail
+usage() { sed -n '2,24p' "$0" >&2; exit 2; }
+[ $# -ge 3 ] || usage
+state=$1 out=$2 tag=$3
+shift 3
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=$root/build/bin/quasigran starts="0.4 0.5 0.6 0.7" dqs="0.05 0.1" span=0.1 pre=amg
+while [ $# -gt 0 ]; do
+  case $1 in
+    --bin) bin=$2 ;;
+    --starts) starts=$2 ;;
+    --dq) dqs=$2 ;;
+    --span) span=$2 ;;
+    --preconditioner) pre=$2 ;;
+    *) usage ;;
+  esac
+  shift 2
+done
+[ -f "$state" ] || { echo "static_segments: no state $state" >&2; exit 1; }
+[ -x "$bin" ] || { echo "static_segments: no binary $bin" >&2; exit 1; }
+export OMP_NUM_THREADS=1
+mkdir -p "$out/$tag"
+for q in $starts; do
+  start=$out/q$q.state
+  if [ ! -f "$start" ]; then
+    "$root/build/bin/quasigran" static "$state" --q-max "$q" --dq 0.05 --preconditioner "$pre" \
+      --state-out "$start" --out "$out/q$q-path.csv" > "$out/q$q-path.log" 2>&1 ||
+      { echo "static_segments: the path to q/P $q failed (see $out/q$q-path.log)" >&2; exit 1; }
+  fi
+  end=$(python3 -c "print(round($q + $span, 6))")
+  for dq in $dqs; do
+    base=$out/$tag/q$q-dq$dq
+    [ -f "$base.json" ] && continue
+    "$bin" static "$start" --q-max "$end" --dq "$dq" --preconditioner "$pre" --out "$base.csv" > "$base.log" 2>&1 || true
+  done
+done
+python3 - "$out/$tag" <<'PY'
+import glob, json, os, sys
+rows, total = [], {}
+keys = ["increments", "newton_iterations", "continuation_iterations", "gmres_iterations", "cpu_seconds"]
+for f in sorted(glob.glob(os.path.join(sys.argv[1], "*.json"))):
+    d = json.load(open(f))
+    for k in keys:
+        total[k] = total.get(k, 0) + d[k]
+    rows.append((os.path.basename(f)[:-5], d))
+print("| segment | end | increments | Newton it. | continuation it. | GMRES it. | CPU s |")
+print("|---|---|---|---|---|---|---|")
+for name, d in rows:
+    print(f"| {name} | {d['end']} | {d['increments']} | {d['newton_iterations']} | {d['continuation_iterations']} "
+          f"| {d['gmres_iterations']} | {d['cpu_seconds']:.1f} |")
+print(f"| sum | | {total['increments']} | {total['newton_iterations']} | {total['continuation_iterations']} "
+      f"| {total['gmres_iterations']} | {total['cpu_seconds']:.1f} |")
+PY
