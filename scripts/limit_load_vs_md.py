@@ -35,6 +35,16 @@ dqs = args.dq or [0.1]
 inertias = args.inertia or [1e-5, 3e-6]
 os.makedirs(args.out, exist_ok=True)
 
+def reporter(label):
+    """A progress callback: one stderr line per report of the run (q/P and eps_a where given),
+    so that a long static path or MD run shows that it goes on."""
+    def report(event):
+        if event.get("kind") == "start":
+            return
+        parts = [f"{k} {event[k]:.6g}" for k in ("q_over_P", "eps_a", "increments") if isinstance(event.get(k), (int, float))]
+        print(f"limit_load_vs_md: {label}: {event.get('stage', '')} " + ", ".join(parts), file=sys.stderr, flush=True)
+    return report
+
 def run(call):
     """A run of the module; an error (what the CLI reported and exited 1 with) is printed, and
     its summary is then missing, as before."""
@@ -50,7 +60,8 @@ for st in args.states:
     for I in inertias:
         base = os.path.join(args.out, f"{name}-md-{I:g}")
         if not os.path.exists(base + ".summary.json"):
-            run(lambda: qg.triax(st, ncc=True, inertia=I, strain_max=args.strain_max, out=base + ".csv"))
+            run(lambda: qg.triax(st, ncc=True, inertia=I, strain_max=args.strain_max, out=base + ".csv",
+                                 progress=reporter(f"{name} MD NCC I {I:g}")))
         j = json.load(open(base + ".summary.json"))
         md[I] = (j["peak_q_over_P"], j["eps_a_at_peak"], j["end_reason"], j["wall_seconds"])
     i1, i2 = sorted(inertias)[:2] if len(inertias) > 1 else (inertias[0], inertias[0])
@@ -59,7 +70,8 @@ for st in args.states:
     for dq in dqs:
         base = os.path.join(args.out, f"{name}-static-{dq:g}")
         if not os.path.exists(base + ".json"):
-            run(lambda: qg.static_path(st, q_max=args.q_max, dq=dq, out=base + ".csv"))
+            run(lambda: qg.static_path(st, q_max=args.q_max, dq=dq, out=base + ".csv",
+                                       progress=reporter(f"{name} static dq {dq:g}")))
         j = json.load(open(base + ".json"))
         row = {"state": st, "dq": dq, "static_end": j["end"], "static_peak": j["q_over_P_peak"],
                "static_cpu_s": j["cpu_seconds"], "renetworks": j.get("renetworks", 0),
