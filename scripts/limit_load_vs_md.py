@@ -39,9 +39,9 @@ def reporter(label):
     """A progress callback: one stderr line per report of the run (q/P and eps_a where given),
     so that a long static path or MD run shows that it goes on."""
     def report(event):
-        if event.get("kind") == "start":
+        if event.get("kind") != "progress":
             return
-        parts = [f"{k} {event[k]:.6g}" for k in ("q_over_P", "eps_a", "increments") if isinstance(event.get(k), (int, float))]
+        parts = [f"{k} {event[k]:.6g}" for k in ("increment", "q_over_P", "eps_a") if isinstance(event.get(k), (int, float))]
         print(f"limit_load_vs_md: {label}: {event.get('stage', '')} " + ", ".join(parts), file=sys.stderr, flush=True)
     return report
 
