@@ -1,5 +1,6 @@
 // The AMG preconditioner of the static path's GMRES (amg.hpp, PathSettings::amg): the same path
 // as with the CHOLMOD factor (the tangent-level check: test_statics_tangent.cpp).
+#include "path_checks.hpp"
 #include "quasigran/io/state_io.hpp"
 #include "quasigran/statics/amg.hpp"
 #include "quasigran/statics/incremental.hpp"
@@ -12,6 +13,7 @@
 
 using namespace qg;
 using namespace qg::statics;
+using qg::test::expect_verified;
 
 namespace {
 
@@ -38,10 +40,8 @@ TEST(StaticsAmg, ThePathGivesTheSameIncrementsAsWithTheCholmodFactor) {
     EXPECT_NEAR(x.q_over_P, y.q_over_P, 1e-9) << "increment " << k;
     EXPECT_NEAR(x.eps_a, y.eps_a, 1e-6 * std::abs(y.eps_a)) << "increment " << k;
     EXPECT_NEAR(x.eps_v, y.eps_v, 1e-6 * std::abs(y.eps_a)) << "increment " << k;
-    EXPECT_LE(x.residual, set.verify_tol) << "increment " << k;  // verified independently
-    EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
-    EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
   }
+  expect_verified(r, set.verify_tol, 1);  // verified independently
 }
 
 // The default (Auto) keeps the CHOLMOD factor on a 500-grain network (predicted nnz(L) far below

@@ -2,6 +2,7 @@
 // Closed forms on the FCC lattice (sliding families, failure load), strain control past the
 // peak with contacts opening, reversibility below sliding, the initial slope against the
 // moduli on a real packing, a mechanism, a non-equilibrium input.
+#include "path_checks.hpp"
 #include "quasigran/analysis/packing.hpp"
 #include "quasigran/io/path_output.hpp"
 #include "quasigran/io/state_io.hpp"
@@ -20,6 +21,7 @@
 
 using namespace qg;
 using namespace qg::statics;
+using qg::test::expect_verified;
 
 namespace {
 
@@ -36,17 +38,6 @@ const double kMu = 0.3;
 double fcc_failure(double mu) { return (1 + 3 * mu) / (1 - mu); }
 
 PathResult run_path(const State& s, PathSettings set) { return StaticPath(std::move(set)).run(s); }
-
-// Every record from `from` on passed the independent check: residual below `residual_bound`,
-// forces inside the Coulomb cone, no slip against its friction force.
-void expect_verified(const PathResult& r, double residual_bound, std::size_t from = 0) {
-  for (std::size_t k = from; k < r.records.size(); ++k) {
-    const IncrementRecord& x = r.records[k];
-    EXPECT_LT(x.residual, residual_bound) << "increment " << k;
-    EXPECT_LE(x.coulomb_excess, 1e-9) << "increment " << k;
-    EXPECT_GE(x.min_slip_work, -1e-12) << "increment " << k;
-  }
-}
 
 }  // namespace
 
