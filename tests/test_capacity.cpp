@@ -95,3 +95,25 @@ TEST(Capacity, ReportsEveryIpoptIteration) {
   RigidCapacity silent;
   EXPECT_EQ(silent.solve(net).q_over_p, r.q_over_p);
 }
+
+// The shipped C state at 1 MPa has contacts at their Coulomb limit. Ipopt meets the cone
+// mu^2 fn^2 - |ft|^2 >= 0 only to ~1e-10, so contacts that open at the optimum (fn ~ 1e-8 P d^2)
+// leave their cones by |ft| ~ 1e-5, and pulling them back towards the stored forces (one of them
+// at its limit) needs theta ~ 1: the certificate was rejected with the stored forces' own
+// equilibrium error (9e-5 P d^2) and q/P ~ 0. Projected and rebalanced instead, the optimum is
+// certified. Its value lies under the dual bound 0.77228 that Ipopt gave with
+// nlp_scaling_method none (37 iterations, q/P 0.76884): measured 0.769419 (2026-12-25).
+TEST(Capacity, ContactsOpeningAtTheOptimumAreCertified) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/states/C-1-1e+06.state");
+  RigidCapacity cap;
+  const CapacityResult& r = cap.solve(extract_network(s));
+  ASSERT_EQ(r.info.status, Status::Success) << r.info.message;
+  EXPECT_GT(r.q_over_p, 0.76);
+  EXPECT_LT(r.q_over_p, 0.77228);
+  EXPECT_LT(r.force_residual, 1e-6);
+  EXPECT_LT(r.torque_residual, 1e-6);
+  EXPECT_LT(r.stress_residual, 1e-9);
+  EXPECT_EQ(r.cone_violation, 0.0);
+  EXPECT_EQ(r.sign_violation, 0.0);
+  EXPECT_GT(r.opening_critical, 0);
+}

@@ -7,6 +7,8 @@
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 
+#include <Eigen/CholmodSupport>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -302,6 +304,82 @@ void pull_inside_cones(const Problem& p, std::vector<double>& x) {
   for (int i = 0; i < p.nx; ++i) x[i] = (1 - theta) * x[i] + theta * p.xs[i];
 }
 
+// Each force outside its cone to its nearest point in it (fn < 0 without friction: fn = 0).
+void project_onto_cones(const Problem& p, std::vector<double>& x) {
+  if (p.cone.empty())
+    for (int i = 0; i < p.nx; ++i)
+      if (p.is_fn[i]) x[i] = std::max(x[i], 0.0);
+  for (int c : p.cone) {
+    const double fn = x[c], ft = std::hypot(x[c + 1], x[c + 2]);
+    if (ft <= p.mu * fn) continue;
+    // Onto the ray (1, mu) of the (fn, |ft|) plane, |ft| shrunk by 1e-12 more so that round-off
+    // leaves it inside; the polar cone goes to the apex.
+    const double on = std::max(0.0, (fn + p.mu * ft) / (1 + p.mu * p.mu));
+    const double scale = ft > 0 ? (1 - 1e-12) * p.mu * on / ft : 0.0;
+    x[c] = on;
+    x[c + 1] *= scale;
+    x[c + 2] *= scale;
+  }
+}
+
+// b - g(x) on Ipopt's equality rows (0 on the grain rows, -v on the stress rows; t = x[nx]).
+Eigen::VectorXd row_residual(const Problem& p, const std::vector<double>& x) {
+  Eigen::VectorXd r = -(p.A * Eigen::Map<const Eigen::VectorXd>(x.data(), p.nx));
+  for (int a = 0; a < 3; ++a) r[p.grain_rows + a] -= p.v;
+  r[p.grain_rows] -= p.v * x[static_cast<std::size_t>(p.nx)];
+  return r;
+}
+
+// The metric of project_and_rebalance, block-diagonal per contact: s^2 I (s its slack: mu fn -
+// |ft|, or fn without friction) plus f f^T, its own force, since scaling a force keeps it in
+// its cone, also on the cone's boundary.
+Eigen::SparseMatrix<double> rebalance_weights(const Problem& p, const std::vector<double>& x) {
+  std::vector<Eigen::Triplet<double>> t;
+  const bool cone = !p.cone.empty();
+  const int k = cone ? 3 : 1;
+  for (int i = 0; i < p.nx; ++i) {
+    if (!p.is_fn[i]) continue;
+    const double slack = std::max(0.0, cone ? p.mu * x[i] - std::hypot(x[i + 1], x[i + 2]) : x[i]);
+    for (int a = 0; a < k; ++a)
+      for (int b = 0; b < k; ++b) t.emplace_back(i + a, i + b, x[i + a] * x[i + b] + (a == b ? slack * slack : 0.0));
+  }
+  Eigen::SparseMatrix<double> W(p.nx, p.nx);
+  W.setFromTriplets(t.begin(), t.end());
+  return W;
+}
+
+// The second way inside, for where the pull fails. Ipopt meets mu^2 fn^2 - |ft|^2 >= 0 to
+// ~1e-10, so a contact that opens (fn ~ 1e-8 P d^2) can leave its cone by |ft| ~ 1e-5; and a
+// stored force at its Coulomb limit gives the pull theta ~ 1. Here the forces are projected onto
+// their cones, then equilibrium is restored by the least change dx in the metric of
+// rebalance_weights (min dx^T W^-1 dx with A dx = the residual: affine scaling), in which a
+// contact moves in proportion to its room inside the cone, or along its own force, and the load t
+// moves too (near the capacity the collapse mechanism is a null vector of the grains' part alone);
+// repeated while a move leaves a cone. Returns false when it did not converge (the caller keeps
+// the better of the two ways by its checks in any case).
+bool project_and_rebalance(const Problem& p, std::vector<double>& x) {
+  using ColMatrix = Eigen::SparseMatrix<double>;
+  const ColMatrix A = p.A;
+  for (int pass = 0; pass < 8; ++pass) {
+    project_onto_cones(p, x);
+    const Eigen::VectorXd rho = row_residual(p, x);
+    if (rho.lpNorm<Eigen::Infinity>() < 1e-14) return true;
+    const ColMatrix W = rebalance_weights(p, x);
+    ColMatrix M = A * W * A.transpose();
+    M.coeffRef(p.grain_rows, p.grain_rows) += p.v * p.v;  // t moves too (weight 1)
+    const double reg = 1e-20 * std::max(M.diagonal().maxCoeff(), 1e-300);
+    for (Eigen::Index k = 0; k < M.rows(); ++k) M.coeffRef(k, k) += reg;
+    Eigen::CholmodSupernodalLLT<ColMatrix, Eigen::Lower> llt(M);
+    if (llt.info() != Eigen::Success) return false;
+    const Eigen::VectorXd lam = llt.solve(rho);
+    const Eigen::VectorXd dx = W * (A.transpose() * lam);
+    for (int i = 0; i < p.nx; ++i) x[i] += dx[i];
+    x[static_cast<std::size_t>(p.nx)] += p.v * lam[p.grain_rows];
+  }
+  project_onto_cones(p, x);
+  return false;
+}
+
 // Dual certificate: y (one per row of A) with y_1 = 1/v on stress row 1 and A^T y in the dual
 // cone at every contact bounds t <= y.b (weak duality). Ipopt's equality multipliers are that y
 // up to round-off; an isotropic extension rate beta on the stress rows repairs the round-off
@@ -323,6 +401,28 @@ double dual_bound(const Problem& p, const Network& net, const UnknownLayout& u, 
   for (int a = 0; a < 3; ++a) y[g + a] -= beta;
   if (!(y[g] > 0)) return INFINITY;
   return -(y[g] + y[g + 1] + y[g + 2]) / y[g];  // y.b / (v y_1), b = -v on the stress rows
+}
+
+double worst_violation(const CapacityResult& r) {
+  return std::max({r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation, r.sign_violation});
+}
+
+// Ipopt's forces brought inside every cone both ways (the pull towards the stored forces, and
+// project_and_rebalance), and the one with the smaller worst primal violation kept: p.x and r's
+// primal checks are the kept one's (the pull on a tie, or where it is within 1e-12).
+void inside_cones(Problem& p, const Network& net, const UnknownLayout& u, double F0, double critical_tol,
+                  CapacityResult& r) {
+  std::vector<double> rebalanced = p.x;
+  const CapacityResult before = r;
+  pull_inside_cones(p, p.x);
+  check_primal(net, u, p.x, F0, r.pressure, critical_tol, r);
+  if (worst_violation(r) <= 1e-12) return;
+  project_and_rebalance(p, rebalanced);
+  CapacityResult alt = before;
+  check_primal(net, u, rebalanced, F0, r.pressure, critical_tol, alt);
+  if (!(worst_violation(alt) < worst_violation(r))) return;
+  p.x = std::move(rebalanced);
+  r = std::move(alt);
 }
 
 }  // namespace
@@ -404,8 +504,7 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
     r.info.message = "Ipopt returned no point (" + ipopt_status_text(st) + ")";
     return r;
   }
-  pull_inside_cones(p, p.x);
-  check_primal(net, u, p.x, F0, r.pressure, settings_.critical_tol, r);
+  inside_cones(p, net, u, F0, settings_.critical_tol, r);
   if (p.x.back() >= kTMax * (1 - 1e-6)) {
     r.info.status = Status::Unbounded;
     r.info.message = "q/P reached the bound " + std::to_string(kTMax) + ": the network carries any deviator";
@@ -418,7 +517,7 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
   }
   r.upper_bound = dual_bound(p, net, u, r.dual_repair);
   const double tol = settings_.certificate_tol;
-  const double worst = std::max({r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation, r.sign_violation});
+  const double worst = worst_violation(r);
   if (!(worst <= tol)) {
     r.info.status = Status::Rejected;
     r.info.message = "the force state violates equilibrium or the cones by " + std::to_string(worst);
