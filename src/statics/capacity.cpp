@@ -530,6 +530,13 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
   }
   r.info.status = Status::Success;
   r.info.message = st == Ipopt::Solve_Succeeded ? "optimal" : "acceptable";
+  // Ipopt's scaled test can pass far from a degenerate optimum (docs/indeterminacy.md): say so
+  // where the two certified bounds do not pin the capacity down.
+  const double gap = r.upper_bound - r.q_over_p;
+  if (!std::isfinite(gap))
+    r.info.message += "; no dual bound: the capacity is at least q/P";
+  else if (gap > 1e-4 * std::max(1.0, std::abs(r.q_over_p)))
+    r.info.message += "; the bounds are " + std::to_string(gap) + " apart: the capacity lies between them";
   return r;
 }
 
