@@ -334,17 +334,18 @@ Eigen::VectorXd row_residual(const Problem& p, const std::vector<double>& x) {
 // |ft|, or fn without friction) plus f f^T, its own force, since scaling a force keeps it in
 // its cone, also on the cone's boundary.
 Eigen::SparseMatrix<double> rebalance_weights(const Problem& p, const std::vector<double>& x) {
-  std::vector<Eigen::Triplet<double>> t;
-  const bool cone = !p.cone.empty();
-  const int k = cone ? 3 : 1;
+  std::vector<Eigen::Triplet<double>> entries;
+  const bool frictional = !p.cone.empty();
+  const int k = frictional ? 3 : 1;
   for (int i = 0; i < p.nx; ++i) {
     if (!p.is_fn[i]) continue;
-    const double slack = std::max(0.0, cone ? p.mu * x[i] - std::hypot(x[i + 1], x[i + 2]) : x[i]);
+    const double slack = std::max(0.0, frictional ? p.mu * x[i] - std::hypot(x[i + 1], x[i + 2]) : x[i]);
     for (int a = 0; a < k; ++a)
-      for (int b = 0; b < k; ++b) t.emplace_back(i + a, i + b, x[i + a] * x[i + b] + (a == b ? slack * slack : 0.0));
+      for (int b = 0; b < k; ++b)
+        entries.emplace_back(i + a, i + b, x[i + a] * x[i + b] + (a == b ? slack * slack : 0.0));
   }
   Eigen::SparseMatrix<double> W(p.nx, p.nx);
-  W.setFromTriplets(t.begin(), t.end());
+  W.setFromTriplets(entries.begin(), entries.end());
   return W;
 }
 
@@ -352,27 +353,33 @@ Eigen::SparseMatrix<double> rebalance_weights(const Problem& p, const std::vecto
 // ~1e-10, so a contact that opens (fn ~ 1e-8 P d^2) can leave its cone by |ft| ~ 1e-5; and a
 // stored force at its Coulomb limit gives the pull theta ~ 1. Here the forces are projected onto
 // their cones, then equilibrium is restored by the least change dx in the metric of
-// rebalance_weights (min dx^T W^-1 dx with A dx = the residual: affine scaling), in which a
-// contact moves in proportion to its room inside the cone, or along its own force, and the load t
-// moves too (near the capacity the collapse mechanism is a null vector of the grains' part alone);
-// repeated while a move leaves a cone. Returns false when it did not converge (the caller keeps
-// the better of the two ways by its checks in any case).
+// rebalance_weights (min dx^T W^-1 dx + dt^2 with A dx + v dt e_1 = the residual: affine
+// scaling), in which a contact moves by its room inside the cone squared, or along its own force,
+// and the load t moves too (near the capacity the collapse mechanism is a null vector of the
+// grains' part alone); then projected again, up to 8 times or until the residual is below 1e-12
+// (forces in P d^2). The regularization is 1e-20 of M's largest diagonal entry: at 1e-14 the
+// residual of C-1-1e+06 stalled at 6e-6, left in the null space of the contacts at their cones.
+// Returns false when it did not converge or the solve failed (x is then left as it stands; the
+// caller keeps the better of the two ways by its checks).
 bool project_and_rebalance(const Problem& p, std::vector<double>& x) {
   using ColMatrix = Eigen::SparseMatrix<double>;
   const ColMatrix A = p.A;
   for (int pass = 0; pass < 8; ++pass) {
     project_onto_cones(p, x);
     const Eigen::VectorXd rho = row_residual(p, x);
-    if (rho.lpNorm<Eigen::Infinity>() < 1e-14) return true;
+    if (rho.lpNorm<Eigen::Infinity>() < 1e-12) return true;
     const ColMatrix W = rebalance_weights(p, x);
     ColMatrix M = A * W * A.transpose();
     M.coeffRef(p.grain_rows, p.grain_rows) += p.v * p.v;  // t moves too (weight 1)
     const double reg = 1e-20 * std::max(M.diagonal().maxCoeff(), 1e-300);
     for (Eigen::Index k = 0; k < M.rows(); ++k) M.coeffRef(k, k) += reg;
-    Eigen::CholmodSupernodalLLT<ColMatrix, Eigen::Lower> llt(M);
+    Eigen::CholmodSupernodalLLT<ColMatrix, Eigen::Lower> llt;
+    llt.cholmod().print = 0;  // a failed LLT is handled here: no stderr line
+    llt.compute(M);
     if (llt.info() != Eigen::Success) return false;
     const Eigen::VectorXd lam = llt.solve(rho);
     const Eigen::VectorXd dx = W * (A.transpose() * lam);
+    if (!dx.allFinite() || !std::isfinite(lam[p.grain_rows])) return false;
     for (int i = 0; i < p.nx; ++i) x[i] += dx[i];
     x[static_cast<std::size_t>(p.nx)] += p.v * lam[p.grain_rows];
   }
@@ -403,24 +410,33 @@ double dual_bound(const Problem& p, const Network& net, const UnknownLayout& u, 
   return -(y[g] + y[g + 1] + y[g + 2]) / y[g];  // y.b / (v y_1), b = -v on the stress rows
 }
 
+// The largest primal violation; +inf where any check or q/P is not a number.
 double worst_violation(const CapacityResult& r) {
+  const double checks[] = {r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation,
+                           r.sign_violation, r.q_over_p};
+  for (double c : checks)
+    if (!std::isfinite(c)) return INFINITY;
   return std::max({r.force_residual, r.torque_residual, r.stress_residual, r.cone_violation, r.sign_violation});
 }
 
 // Ipopt's forces brought inside every cone both ways (the pull towards the stored forces, and
-// project_and_rebalance), and the one with the smaller worst primal violation kept: p.x and r's
-// primal checks are the kept one's (the pull on a tie, or where it is within 1e-12).
+// project_and_rebalance). Kept: the one with the larger q/P where both pass the certificate's
+// tolerance, else the one with the smaller worst violation (the pull on a tie, and without
+// trying the other where the pull is within 1e-12). p.x and r's primal checks are the kept one's.
 void inside_cones(Problem& p, const Network& net, const UnknownLayout& u, double F0, double critical_tol,
-                  CapacityResult& r) {
+                  double certificate_tol, CapacityResult& r) {
   std::vector<double> rebalanced = p.x;
   const CapacityResult before = r;
   pull_inside_cones(p, p.x);
   check_primal(net, u, p.x, F0, r.pressure, critical_tol, r);
-  if (worst_violation(r) <= 1e-12) return;
+  const double pulled = worst_violation(r);
+  if (pulled <= 1e-12) return;
   project_and_rebalance(p, rebalanced);
   CapacityResult alt = before;
   check_primal(net, u, rebalanced, F0, r.pressure, critical_tol, alt);
-  if (!(worst_violation(alt) < worst_violation(r))) return;
+  const double other = worst_violation(alt);
+  const bool both_pass = pulled <= certificate_tol && other <= certificate_tol;
+  if (both_pass ? !(alt.q_over_p > r.q_over_p) : !(other < pulled)) return;
   p.x = std::move(rebalanced);
   r = std::move(alt);
 }
@@ -504,7 +520,7 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
     r.info.message = "Ipopt returned no point (" + ipopt_status_text(st) + ")";
     return r;
   }
-  inside_cones(p, net, u, F0, settings_.critical_tol, r);
+  inside_cones(p, net, u, F0, settings_.critical_tol, settings_.certificate_tol, r);
   if (p.x.back() >= kTMax * (1 - 1e-6)) {
     r.info.status = Status::Unbounded;
     r.info.message = "q/P reached the bound " + std::to_string(kTMax) + ": the network carries any deviator";

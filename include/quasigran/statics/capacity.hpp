@@ -7,8 +7,10 @@
 // sigma = (1/V) sum f (x) r on the state's geometry (the shear stresses are free: the cell is
 // orthorhombic). Solved by Ipopt (MUMPS) with the cone written as mu^2 fn^2 - |ft|^2 >= 0,
 // fn >= 0. Nothing Ipopt reports is trusted:
-// - the primal certificate (the force state) is checked by a direct loop over the contacts (net
-//   force and torque on every grain, the stress tensor, the cones), not with the matrix Ipopt saw;
+// - the primal certificate (the force state) is Ipopt's forces brought inside every cone (pulled
+//   towards the stored forces, or projected and rebalanced), checked by a direct loop over the
+//   contacts (net force and torque on every grain, the stress tensor, the cones), not with the
+//   matrix Ipopt saw;
 // - a dual certificate is built from Ipopt's equality multipliers (a virtual motion: grain
 //   velocities and axial/lateral strain rates), repaired into exact dual feasibility by adding
 //   an isotropic extension rate, which gives a rigorous upper bound on t (weak duality):
@@ -48,7 +50,8 @@ struct CapacityResult {
   // Success (both certificates accepted); Unbounded (q/P reached the bound 1e3: the network
   // carries any deviator); BudgetExhausted (Ipopt's max_iter); NotConverged or NumericalIssue
   // (Ipopt failed otherwise; no point returned); Rejected (a certificate check refused Ipopt's
-  // answer). message: Ipopt's status, or what the check rejected. iterations: Ipopt's.
+  // answer). message: Ipopt's status, or what the check rejected; on Success, also when there is
+  // no dual bound or the bounds are more than 1e-4 max(1, q/P) apart. iterations: Ipopt's.
   SolverInfo info;
   double pressure = 0;
   double q_over_p = 0;          // the verified primal value (lower bound)
