@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 using namespace qg;
 using namespace qg::statics;
@@ -41,6 +42,13 @@ void expect_fcc_capacity(double mu) {
   }
 }
 
+// The capacity of a shipped state (path under data/), with default settings.
+CapacityResult capacity_of_shipped(const std::string& relative) {
+  const State s = read_state(std::string(QG_DATA_DIR) + "/" + relative);
+  RigidCapacity cap;
+  return cap.solve(extract_network(s));
+}
+
 }  // namespace
 
 TEST(Capacity, FccFrictionless) { expect_fcc_capacity(0.0); }
@@ -64,9 +72,7 @@ TEST(Capacity, SimpleCubicIsUnbounded) {
 
 TEST(Capacity, PackingIsCertified) {
   // A 250-grain packing: the smallest shipped frictional packing, so that the test stays short.
-  const State s = read_state(std::string(QG_DATA_DIR) + "/packings/mu03-250.state");
-  RigidCapacity cap;
-  const CapacityResult& r = cap.solve(extract_network(s));
+  const CapacityResult r = capacity_of_shipped("packings/mu03-250.state");
   ASSERT_EQ(r.info.status, Status::Success) << r.info.message;
   EXPECT_GT(r.q_over_p, 0.2);
   EXPECT_LT(r.force_residual, 1e-10);
@@ -104,9 +110,7 @@ TEST(Capacity, ReportsEveryIpoptIteration) {
 // certified. Its value lies under the dual bound 0.77228 that Ipopt gave with
 // nlp_scaling_method none (37 iterations, q/P 0.76884): measured 0.769419 (2026-12-25).
 TEST(Capacity, ContactsOpeningAtTheOptimumAreCertified) {
-  const State s = read_state(std::string(QG_DATA_DIR) + "/states/C-1-1e+06.state");
-  RigidCapacity cap;
-  const CapacityResult& r = cap.solve(extract_network(s));
+  const CapacityResult r = capacity_of_shipped("states/C-1-1e+06.state");
   ASSERT_EQ(r.info.status, Status::Success) << r.info.message;
   EXPECT_GT(r.q_over_p, 0.76);
   EXPECT_LT(r.q_over_p, 0.77228);
