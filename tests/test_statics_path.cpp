@@ -732,3 +732,29 @@ TEST(StaticsPath, TheContinuationsDampingLimitChangesNoAcceptedIncrement) {
               before.continuation_iterations);
   EXPECT_LT(now.continuation_iterations, before.continuation_iterations);
 }
+
+// A failure is "below the rigid capacity" only under the certified lower bound, "at" it only near
+// the upper bound; in between (a wide gap, or no dual bound) neither is claimed.
+TEST(StaticsPath, FailureVerdictClaimsOnlyWhatTheBoundsProve) {
+  FailureCertificate f;
+  f.q_over_P = 0.35;
+  f.upper_bound = 0.48;
+  judge_failure(f, 0.4795, true);
+  EXPECT_TRUE(f.at_capacity) << f.verdict;
+  judge_failure(f, 0.40, true);
+  EXPECT_FALSE(f.at_capacity);
+  EXPECT_NE(f.verdict.find("not decided"), std::string::npos) << f.verdict;
+  judge_failure(f, 0.30, true);
+  EXPECT_FALSE(f.at_capacity);
+  EXPECT_EQ(f.verdict.rfind("below the rigid capacity", 0), 0u) << f.verdict;
+  f.upper_bound = INFINITY;
+  judge_failure(f, 0.36, false);
+  EXPECT_FALSE(f.at_capacity);
+  EXPECT_NE(f.verdict.find("no upper bound"), std::string::npos) << f.verdict;
+  // Tight bounds: every failure is either at the capacity or below it.
+  f.q_over_P = f.upper_bound = 0.5;
+  judge_failure(f, 0.4995, false);
+  EXPECT_TRUE(f.at_capacity) << f.verdict;
+  judge_failure(f, 0.45, false);
+  EXPECT_EQ(f.verdict.rfind("below the rigid capacity", 0), 0u) << f.verdict;
+}

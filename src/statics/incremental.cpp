@@ -738,6 +738,27 @@ State with_touching_contacts(State s) {
   return s;
 }
 
+void judge_failure(FailureCertificate& f, double q_failed, bool limit_load) {
+  constexpr double kTol = 1e-3;
+  f.at_capacity = q_failed >= f.upper_bound - kTol;
+  if (f.at_capacity) {
+    f.verdict = "at the rigid capacity of the network: the end of regime I";
+  } else if (q_failed >= f.q_over_P - kTol) {
+    // Between the certified bounds: neither at the capacity nor below it is proved.
+    f.verdict = "within the certified bounds of the rigid capacity (" + std::to_string(f.q_over_P) + " to " +
+                (std::isfinite(f.upper_bound) ? std::to_string(f.upper_bound) : std::string("no upper bound")) +
+                "): whether the path stopped at the capacity or below it is not decided";
+  } else if (limit_load) {
+    // Coulomb friction is not associated (sliding without normal separation): the limit load of the
+    // elastic-frictional network need not reach the largest statically admissible load.
+    f.verdict = "below the rigid capacity: the limit load of the elastic-frictional network (the peak of its "
+                "strain-controlled path) is lower than the largest admissible load";
+  } else {
+    f.verdict = "below the rigid capacity: an admissible force state exists there; the elastic network (or the "
+                "Newton solver) failed first";
+  }
+}
+
 namespace {
 
 // E_m of the network's touching contacts (ModuliSolver, normal strains); NaN when it fails.
@@ -835,18 +856,9 @@ FailureCertificate certify_failure(const State& last, double P, double q_failed,
   f.upper_bound = c.upper_bound;
   if (!c.info.ok()) {
     f.verdict = "capacity not certified: " + c.info.message;
-  } else if (q_failed >= c.upper_bound - 1e-3) {
-    f.at_capacity = true;
-    f.verdict = "at the rigid capacity of the network: the end of regime I";
-  } else if (limit_load) {
-    // Coulomb friction is not associated (sliding without normal separation): the limit load of the
-    // elastic-frictional network need not reach the largest statically admissible load.
-    f.verdict = "below the rigid capacity: the limit load of the elastic-frictional network (the peak of its "
-                "strain-controlled path) is lower than the largest admissible load";
-  } else {
-    f.verdict = "below the rigid capacity: an admissible force state exists there; the elastic network (or the "
-                "Newton solver) failed first";
+    return f;
   }
+  judge_failure(f, q_failed, limit_load);
   return f;
 }
 

@@ -213,6 +213,10 @@ struct FailureCertificate {
   bool at_capacity = false;      // the path failed within 1e-3 of the bound
   std::string verdict;
 };
+// Sets f.at_capacity and f.verdict for a path that failed at q_failed (its peak where limit_load),
+// from f's certified bounds: at the capacity (q_failed within 1e-3 of the upper bound), below it
+// (more than 1e-3 under the lower bound), or, between the two, not decided.
+void judge_failure(FailureCertificate& f, double q_failed, bool limit_load);
 
 // A load reversal (--unload-at) and the Young modulus E_m of the network there (ModuliSolver,
 // normal strains, contacts touching at the turn): the slope the unloading should start with
