@@ -108,7 +108,8 @@ TEST(Capacity, ReportsEveryIpoptIteration) {
 // at its limit) needs theta ~ 1: the certificate was rejected with the stored forces' own
 // equilibrium error (9e-5 P d^2) and q/P ~ 0. Projected and rebalanced instead, the optimum is
 // certified. Its value lies under the dual bound 0.77228 that Ipopt gave with
-// nlp_scaling_method none (37 iterations, q/P 0.76884): measured 0.769419 (2026-12-25).
+// nlp_scaling_method none (37 iterations, q/P 0.76884): measured 0.769419 with two threads,
+// 0.769325 with one (Ipopt's path there depends on the linear algebra's round-off), 2026-12-25.
 TEST(Capacity, ContactsOpeningAtTheOptimumAreCertified) {
   const CapacityResult r = capacity_of_shipped("states/C-1-1e+06.state");
   ASSERT_EQ(r.info.status, Status::Success) << r.info.message;

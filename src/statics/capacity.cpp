@@ -443,21 +443,17 @@ void inside_cones(Problem& p, const Network& net, const UnknownLayout& u, double
 
 }  // namespace
 
-const CapacityResult& RigidCapacity::solve(const Network& in) {
-  result_ = {};
-  CapacityResult& r = result_;
-  const auto t0 = std::chrono::steady_clock::now();
-  const Network net = capacity_network(in);
-  const Mat3 sigma0 = network_stress(net);
-  r.pressure = settings_.pressure > 0 ? settings_.pressure : sigma0.trace() / 3;
-  if (!(r.pressure > 0)) throw Error("capacity: the network carries no pressure (give one)");
-  const double d = net.mean_diameter, F0 = r.pressure * d * d;
+namespace {
 
+// The scaled problem of the capacity network: the independent rows of its equilibrium matrix,
+// Ipopt's start and the stored forces.
+Problem capacity_problem(const Network& net, double F0, const CapacitySettings& settings,
+                         std::chrono::steady_clock::time_point start) {
   Problem p;
-  p.progress = &settings_.progress;
-  p.stop_requested = settings_.stop_requested;
-  p.max_iter = settings_.max_iter;
-  p.start = t0;
+  p.progress = &settings.progress;
+  p.stop_requested = settings.stop_requested;
+  p.max_iter = settings.max_iter;
+  p.start = start;
   // Drop the equations that the trivial mechanisms make redundant, so that the equality
   // Jacobian has full row rank (with them Ipopt wandered for hundreds of iterations).
   const RowMatrix full(equilibrium_matrix(net));
@@ -469,6 +465,7 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
   p.A = P * full;
   p.nx = static_cast<int>(p.A.cols());
   p.grain_rows = static_cast<int>(keep.size()) - 3;
+  const double d = net.mean_diameter;
   p.v = net.volume / (d * d * d);
   p.mu = net.material.mu;
   const UnknownLayout u = unknown_layout(net);
@@ -492,12 +489,16 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
       p.xs[i + 2] = c.ft.dot(c.t2) / F0;
     }
   }
+  return p;
+}
 
+// One Ipopt solve of p from its start, its iterations out.
+Ipopt::ApplicationReturnStatus run_ipopt(Problem& p, const CapacitySettings& settings, long& iterations) {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetIntegerValue("print_level", settings_.print_level);
-  app->Options()->SetNumericValue("tol", settings_.tol);
-  app->Options()->SetIntegerValue("max_iter", settings_.max_iter);
+  app->Options()->SetIntegerValue("print_level", settings.print_level);
+  app->Options()->SetNumericValue("tol", settings.tol);
+  app->Options()->SetIntegerValue("max_iter", settings.max_iter);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   app->Options()->SetStringValue("jac_c_constant", "yes");
   app->Options()->SetNumericValue("acceptable_tol", 1e-6);
@@ -506,54 +507,82 @@ const CapacityResult& RigidCapacity::solve(const Network& in) {
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("capacity: Ipopt failed to initialize");
   Ipopt::SmartPtr<Ipopt::TNLP> nlp = new CapacityNlp(p);
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(nlp);
-  r.info.iterations = IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : -1;
-  r.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  iterations = IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : -1;
+  return st;
+}
+
+// The certificates of Ipopt's answer st (p.x, p.lambda) into r: status, message, bounds, checks.
+void certify(Problem& p, Ipopt::ApplicationReturnStatus st, const Network& net, double F0,
+             const CapacitySettings& settings, CapacityResult& r) {
   r.upper_bound = INFINITY;
   if (st == Ipopt::User_Requested_Stop) {
     r.info.status = Status::Stopped;
     r.info.message = "stop requested";
     if (!p.x.empty()) r.q_over_p = p.x.back();  // the last iterate's t = q/P, unchecked
-    return r;
+    return;
   }
   if (p.x.empty()) {
     r.info.status = Status::NumericalIssue;
     r.info.message = "Ipopt returned no point (" + ipopt_status_text(st) + ")";
-    return r;
+    return;
   }
-  inside_cones(p, net, u, F0, settings_.critical_tol, settings_.certificate_tol, r);
+  const UnknownLayout u = unknown_layout(net);
+  inside_cones(p, net, u, F0, settings.critical_tol, settings.certificate_tol, r);
   if (p.x.back() >= kTMax * (1 - 1e-6)) {
     r.info.status = Status::Unbounded;
     r.info.message = "q/P reached the bound " + std::to_string(kTMax) + ": the network carries any deviator";
-    return r;
+    return;
   }
   if (st != Ipopt::Solve_Succeeded && st != Ipopt::Solved_To_Acceptable_Level) {
     r.info.status = st == Ipopt::Maximum_Iterations_Exceeded ? Status::BudgetExhausted : Status::NotConverged;
     r.info.message = ipopt_status_text(st);
-    return r;
+    return;
   }
   r.upper_bound = dual_bound(p, net, u, r.dual_repair);
-  const double tol = settings_.certificate_tol;
+  const double tol = settings.certificate_tol;
   const double worst = worst_violation(r);
   if (!(worst <= tol)) {
     r.info.status = Status::Rejected;
     r.info.message = "the force state violates equilibrium or the cones by " + std::to_string(worst);
-    return r;
+    return;
   }
   if (!(r.upper_bound >= r.q_over_p - tol)) {
     r.info.status = Status::Rejected;
     r.info.message = "dual bound " + std::to_string(r.upper_bound) + " below the primal value";
-    return r;
+    return;
   }
   r.info.status = Status::Success;
   r.info.message = st == Ipopt::Solve_Succeeded ? "optimal" : "acceptable";
+}
+
+// The bounds do not pin the capacity down: no dual bound, or more than 1e-4 max(1, q/P) apart.
+bool wide_gap(const CapacityResult& r) {
+  const double gap = r.upper_bound - r.q_over_p;
+  return !std::isfinite(gap) || gap > 1e-4 * std::max(1.0, std::abs(r.q_over_p));
+}
+
+}  // namespace
+
+const CapacityResult& RigidCapacity::solve(const Network& in) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Network net = capacity_network(in);
+  CapacityResult r;
+  r.pressure = settings_.pressure > 0 ? settings_.pressure : network_stress(net).trace() / 3;
+  if (!(r.pressure > 0)) throw Error("capacity: the network carries no pressure (give one)");
+  const double F0 = r.pressure * net.mean_diameter * net.mean_diameter;
+  Problem p = capacity_problem(net, F0, settings_, t0);
+  const Ipopt::ApplicationReturnStatus st = run_ipopt(p, settings_, r.info.iterations);
+  certify(p, st, net, F0, settings_, r);
   // Ipopt's scaled test can pass far from a degenerate optimum (docs/indeterminacy.md): say so
   // where the two certified bounds do not pin the capacity down.
-  const double gap = r.upper_bound - r.q_over_p;
-  if (!std::isfinite(gap))
-    r.info.message += "; no dual bound: the capacity is at least q/P";
-  else if (gap > 1e-4 * std::max(1.0, std::abs(r.q_over_p)))
-    r.info.message += "; the bounds are " + std::to_string(gap) + " apart: the capacity lies between them";
-  return r;
+  if (r.info.ok() && wide_gap(r))
+    r.info.message += std::isfinite(r.upper_bound)
+                          ? "; the bounds are " + std::to_string(r.upper_bound - r.q_over_p) +
+                                " apart: the capacity lies between them"
+                          : "; no dual bound: the capacity is at least q/P";
+  r.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result_ = std::move(r);
+  return result_;
 }
 
 nlohmann::json to_json(const CapacityResult& r, bool with_contacts) {
