@@ -744,9 +744,19 @@ TEST(StaticsPath, FailureVerdictClaimsOnlyWhatTheBoundsProve) {
   judge_failure(f, 0.40, true);
   EXPECT_FALSE(f.at_capacity);
   EXPECT_NE(f.verdict.find("not decided"), std::string::npos) << f.verdict;
+  judge_failure(f, 0.3495, true);  // within 1e-3 under the lower bound: not below it
+  EXPECT_NE(f.verdict.find("not decided"), std::string::npos) << f.verdict;
+  judge_failure(f, 0.3485, true);
+  EXPECT_EQ(f.verdict.rfind("below the rigid capacity", 0), 0u) << f.verdict;
   judge_failure(f, 0.30, true);
   EXPECT_FALSE(f.at_capacity);
   EXPECT_EQ(f.verdict.rfind("below the rigid capacity", 0), 0u) << f.verdict;
+  EXPECT_NE(f.verdict.find("limit load"), std::string::npos) << f.verdict;
+  judge_failure(f, 0.30, false);
+  EXPECT_NE(f.verdict.find("failed first"), std::string::npos) << f.verdict;
+  judge_failure(f, std::nan(""), false);  // no number proves anything
+  EXPECT_FALSE(f.at_capacity);
+  EXPECT_NE(f.verdict.find("not decided"), std::string::npos) << f.verdict;
   f.upper_bound = INFINITY;
   judge_failure(f, 0.36, false);
   EXPECT_FALSE(f.at_capacity);

@@ -564,6 +564,7 @@ bool wide_gap(const CapacityResult& r) {
 }  // namespace
 
 const CapacityResult& RigidCapacity::solve(const Network& in) {
+  result_ = {};
   const auto t0 = std::chrono::steady_clock::now();
   const Network net = capacity_network(in);
   CapacityResult r;

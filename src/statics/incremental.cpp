@@ -743,8 +743,8 @@ void judge_failure(FailureCertificate& f, double q_failed, bool limit_load) {
   f.at_capacity = q_failed >= f.upper_bound - kTol;
   if (f.at_capacity) {
     f.verdict = "at the rigid capacity of the network: the end of regime I";
-  } else if (q_failed >= f.q_over_P - kTol) {
-    // Between the certified bounds: neither at the capacity nor below it is proved.
+  } else if (!(q_failed < f.q_over_P - kTol)) {
+    // Between the certified bounds (or no number): neither at the capacity nor below it is proved.
     f.verdict = "within the certified bounds of the rigid capacity (" + std::to_string(f.q_over_P) + " to " +
                 (std::isfinite(f.upper_bound) ? std::to_string(f.upper_bound) : std::string("no upper bound")) +
                 "): whether the path stopped at the capacity or below it is not decided";

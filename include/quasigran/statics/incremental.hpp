@@ -204,13 +204,17 @@ ScaledResidual scaled_residual(const Eigen::VectorXd& R, const DofLayout& d, dou
 
 // Where a path fails (no equilibrium, singular tangent): Ipopt's rigid-grain capacity of the
 // network at the last accepted state (capacity.hpp), which tells the network's failure from the
-// solver's up to O(1/kappa): no admissible force state exists above its dual bound.
+// solver's up to O(1/kappa) where its bounds are tight: no admissible force state exists above
+// its dual bound.
 struct FailureCertificate {
   bool checked = false;
   std::string status;            // the capacity solver's status
   double q_over_P = 0;           // verified capacity (primal lower bound)
-  double upper_bound = 0;        // dual bound
+  double upper_bound = 0;        // dual bound (inf when none)
   bool at_capacity = false;      // the path failed within 1e-3 of the bound
+  // "capacity not certified: ...", or judge_failure's: "at the rigid capacity ...", "below the
+  // rigid capacity: ..." (two forms: a limit load, or a solver failure), "within the certified
+  // bounds ... not decided".
   std::string verdict;
 };
 // Sets f.at_capacity and f.verdict for a path that failed at q_failed (its peak where limit_load),
