@@ -51,6 +51,15 @@ struct Problem {
   const std::atomic<bool>* stop_requested = nullptr;  // CapacitySettings::stop_requested
   int max_iter = 0;
   std::chrono::steady_clock::time_point start;
+  UnknownLayout layout;  // the network contacts' first unknowns
+
+  // The equality rows at (x, t): A x with v t added to stress row 1, and their targets.
+  Eigen::VectorXd equality_rows(const double* forces, double t) const {
+    Eigen::VectorXd g = A * Eigen::Map<const Eigen::VectorXd>(forces, nx);
+    g[grain_rows] += v * t;
+    return g;
+  }
+  double row_target(Eigen::Index r) const { return r < grain_rows ? 0.0 : -v; }
 };
 
 // The cone is written mu^2 fn^2 - |ft|^2 >= 0 with the bound fn >= 0, not as the smooth concave
@@ -79,7 +88,7 @@ class CapacityNlp : public Ipopt::TNLP {
     xl[n - 1] = -kInf;
     xu[n - 1] = kTMax;
     const Index eq = static_cast<Index>(p_.A.rows());
-    for (Index r = 0; r < eq; ++r) gl[r] = gu[r] = r < p_.grain_rows ? 0.0 : -p_.v;
+    for (Index r = 0; r < eq; ++r) gl[r] = gu[r] = p_.row_target(r);
     for (Index r = eq; r < m; ++r) {
       gl[r] = 0;
       gu[r] = kInf;
@@ -103,10 +112,7 @@ class CapacityNlp : public Ipopt::TNLP {
     return true;
   }
   bool eval_g(Index n, const Number* x, bool, Index, Number* g) override {
-    const Eigen::Map<const Eigen::VectorXd> xv(x, p_.nx);
-    Eigen::Map<Eigen::VectorXd> eq(g, p_.A.rows());
-    eq = p_.A * xv;
-    eq[p_.grain_rows] += p_.v * x[n - 1];
+    Eigen::Map<Eigen::VectorXd>(g, p_.A.rows()) = p_.equality_rows(x, x[n - 1]);
     Index r = static_cast<Index>(p_.A.rows());
     for (int c : p_.cone) g[r++] = p_.mu * p_.mu * x[c] * x[c] - x[c + 1] * x[c + 1] - x[c + 2] * x[c + 2];
     return true;
@@ -324,9 +330,8 @@ void project_onto_cones(const Problem& p, std::vector<double>& x) {
 
 // b - g(x) on Ipopt's equality rows (0 on the grain rows, -v on the stress rows; t = x[nx]).
 Eigen::VectorXd row_residual(const Problem& p, const std::vector<double>& x) {
-  Eigen::VectorXd r = -(p.A * Eigen::Map<const Eigen::VectorXd>(x.data(), p.nx));
-  for (int a = 0; a < 3; ++a) r[p.grain_rows + a] -= p.v;
-  r[p.grain_rows] -= p.v * x[static_cast<std::size_t>(p.nx)];
+  Eigen::VectorXd r = -p.equality_rows(x.data(), x[static_cast<std::size_t>(p.nx)]);
+  for (Eigen::Index k = 0; k < r.size(); ++k) r[k] += p.row_target(k);
   return r;
 }
 
@@ -468,7 +473,8 @@ Problem capacity_problem(const Network& net, double F0, const CapacitySettings& 
   const double d = net.mean_diameter;
   p.v = net.volume / (d * d * d);
   p.mu = net.material.mu;
-  const UnknownLayout u = unknown_layout(net);
+  p.layout = unknown_layout(net);
+  const UnknownLayout& u = p.layout;
   p.is_fn.assign(static_cast<std::size_t>(p.nx), false);
   p.x0.assign(static_cast<std::size_t>(p.nx), 0.0);
   p.xs = p.x0;
@@ -526,7 +532,7 @@ void certify(Problem& p, Ipopt::ApplicationReturnStatus st, const Network& net, 
     r.info.message = "Ipopt returned no point (" + ipopt_status_text(st) + ")";
     return;
   }
-  const UnknownLayout u = unknown_layout(net);
+  const UnknownLayout& u = p.layout;
   inside_cones(p, net, u, F0, settings.critical_tol, settings.certificate_tol, r);
   if (p.x.back() >= kTMax * (1 - 1e-6)) {
     r.info.status = Status::Unbounded;
