@@ -266,3 +266,28 @@ TEST(StaticsTangent, ContinuationConvergesWhereNewtonStallsOnASoftMode) {
   EXPECT_GE(n.records.size(), 50u);
   EXPECT_LE(n.records.size(), 60u);
 }
+
+// The Newton tangent is the derivative of the residual the path solves, with the law in one step
+// (the closed form) and in sub-steps (forward derivatives through them, lanes::Dual): central
+// differences of the residual along random directions, from a shipped A state (no tangential
+// force yet) and a C state (tangential forces at and below the Coulomb limit), over an increment
+// that sets many contacts sliding. The one-step closed form used for sub-steps (as until
+// 2026-12-25) misses the sub-steps' dependence and fails the same check.
+TEST(StaticsTangent, TheIncrementTangentIsTheDerivativeOfTheSubSteppedLaw) {
+  for (const char* name : {"A-1-100000.state", "C-1-100000.state"}) {
+    const State s = read_state(state_path(name));
+    for (int m : {1, 4}) {
+      const TangentCheck c = check_increment_tangent(s, m, 2e-4, 1e-6, 7);
+      std::printf("%s, %d law step(s): relative error %.2e, %d of %d contacts sliding\n", name, m,
+                  c.max_relative_error, c.sliding, c.contacts);
+      EXPECT_GT(c.sliding, c.contacts / 4) << name;
+      // Measured: 3e-7 through the sub-steps (the differences' round-off); 6e-5 for the closed
+      // form, which leaves out a term of the order of the increment (a Newton rate of 6e-5, below
+      // GMRES's own 1e-4).
+      EXPECT_LT(c.max_relative_error, m == 1 ? 1e-3 : 1e-5) << name << ", " << m << " law step(s)";
+    }
+    const TangentCheck old = check_increment_tangent(s, 4, 2e-4, 1e-6, 7, true);
+    std::printf("%s, 4 law steps, one-step closed form: relative error %.2e\n", name, old.max_relative_error);
+    EXPECT_GT(old.max_relative_error, 1e-2) << name;  // measured 3e-2
+  }
+}

@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <random>
 #include <ostream>
 #include <unordered_map>
 #include <unordered_set>
@@ -216,6 +217,60 @@ Network trial_network(const Base& b, const Trial& t) {
   return net;
 }
 
+// The exact tangent block of one frictional contact when the law runs in sub-steps
+// (Base::law_substeps > 1), where the closed form below (one step: KT at the end, the projection
+// of one trial) does not hold: -d(the contact's share of R)/d q_c over contact_columns, by
+// forward derivatives (lanes::Dual) through the same sub-steps as evaluate(). The grains and the
+// strains move the contact only through w = u_j - u_i - E r (the branch vector is r + s w / m
+// after sub-step s), so the derivatives are taken along w and the two rotations (9 directions)
+// and spread over the columns: u_i -d/dw, u_j +d/dw, strain k -r_k d/dw_k. Rows as
+// geometric_block's: u_i +df, u_j -df, theta_i -dT_i, theta_j -dT_j, strain k +d(f_k r_k).
+using ContactDual = lanes::Dual<9>;  // w, theta_i, theta_j
+
+Eigen::MatrixXd substepped_block(const Base& b, const NetworkContact& c, const ContactHistory& h0,
+                                 const GrainDisplacements& gd) {
+  using D = ContactDual;
+  using lanes::L3;
+  const DofLayout& d = b.net.dofs;
+  if (!d.rotations || d.strains > 3) throw Error("statics: the sub-stepped tangent needs rotations and diagonal strains");
+  auto seeded = [](const Vec3& v, int first) {
+    return L3<D>{D::seed(v.x(), first), D::seed(v.y(), first + 1), D::seed(v.z(), first + 2)};
+  };
+  auto constant = [](const Vec3& v) { return L3<D>{D(v.x()), D(v.y()), D(v.z())}; };
+  const L3<D> w = seeded(gd.u[c.j] - gd.u[c.i] - gd.strain * c.r, 0);
+  const L3<D> r0 = constant(c.r);
+  const int m = b.law_substeps;
+  const double ri = b.state.grains.r[c.i], rj = b.state.grains.r[c.j];
+  ContactInput<D> in{r0, D(ri), D(rj), D(reduced_radius(ri, rj)), w / D(m), seeded(gd.theta[c.i], 3) / D(m),
+                     seeded(gd.theta[c.j], 6) / D(m), D(1.0)};
+  ContactState<D> st{constant(h0.ft), constant(h0.n), D(h0.kt), h0.touching, h0.sliding};
+  const HertzMindlin law = static_law(b.net.material);
+  ContactOutput<D> o;
+  for (int s = 1; s <= m; ++s) {
+    in.r = r0 + D(static_cast<double>(s) / m) * w;
+    o = update_contact(law, true, in, 1.0, st);
+  }
+  const D li = D(ri) - D(0.5) * o.h, lj = D(rj) - D(0.5) * o.h;  // torque_i = -li t, torque_j = -lj t
+  const D rows[12] = {o.f.x,      o.f.y,      o.f.z,      li * o.t.x,     li * o.t.y,     li * o.t.z,
+                      lj * o.t.x, lj * o.t.y, lj * o.t.z, o.f.x * in.r.x, o.f.y * in.r.y, o.f.z * in.r.z};
+  // -dR over the columns: +df (u_i), -df (u_j), +d(l_i t) = -dT_i, +d(l_j t) = -dT_j, +d(f_k r_k).
+  const int ncol = 12 + d.strains;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(ncol, ncol);
+  for (int x = 0; x < 9 + d.strains; ++x) {
+    const int row = x < 3 ? x : x + 3;  // f on u_i's rows (u_j's below), the rest once
+    for (int col = 0; col < 3; ++col) {
+      const double dw = rows[x].d[col];
+      K(row, col) = -dw;                                     // u_i
+      K(row, 3 + col) = dw;                                  // u_j
+      if (col < d.strains) K(row, 12 + col) = -c.r[col] * dw; // strain col (diagonal)
+      K(row, 6 + col) = rows[x].d[3 + col];                  // theta_i
+      K(row, 9 + col) = rows[x].d[6 + col];                  // theta_j
+    }
+    if (x < 3) K.row(3 + x) = -K.row(x);
+  }
+  return K;
+}
+
 // What the Newton matrix needs beyond the trial network, from the tangential trial force of each
 // frictional contact (computed only when a tangent is assembled, not at every line-search trial):
 // - a sliding contact's KT scaled by mu FN / |trial|: local_stiffness's sliding block KT (1 - s s)
@@ -223,14 +278,26 @@ Network trial_network(const Base& b, const Trial& t) {
 // - dft_dh: the trial force carried - KT(h) du_t depends on h through KT = KT(h) (dKT/dh = KT / 2h
 //   for Hertz-Mindlin) and, when KT fell, through the rescaling of the carried force by KT / KT_old
 //   (projected for a sliding contact).
+// With the law in sub-steps, the exact blocks come from substepped_block instead (the statuses
+// and stiffnesses of the trial network still make the symmetric part for the preconditioner).
 struct TangentInput {
   Network net;
   std::vector<Vec3> dft_dh;
+  std::vector<Eigen::MatrixXd> exact_blocks;  // per contact with sub-steps (frictional), else empty
 };
-TangentInput tangent_input(const Base& b, const Trial& t) {
-  TangentInput in{trial_network(b, t), std::vector<Vec3>(b.net.contacts.size(), Vec3::Zero())};
+// closed_form: the one-step closed form whatever the sub-steps (check_increment_tangent's
+// comparison: the tangent the sub-stepped law had until 2026-12-25).
+TangentInput tangent_input(const Base& b, const Trial& t, bool closed_form = false) {
+  TangentInput in{trial_network(b, t), std::vector<Vec3>(b.net.contacts.size(), Vec3::Zero()), {}};
   if (!b.net.frictional) return in;
   const GrainDisplacements gd = to_grains(b.net, t.dq);
+  if (b.law_substeps > 1 && !closed_form) {
+    in.exact_blocks.resize(b.net.contacts.size());
+    for (std::size_t k = 0; k < b.net.contacts.size(); ++k)
+      if (in.net.contacts[k].status != ContactStatus::Open)
+        in.exact_blocks[k] = substepped_block(b, b.net.contacts[k], b.hist[k], gd);
+    return in;
+  }
   for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
     const NetworkContact& c0 = b.net.contacts[k];
     NetworkContact& c = in.net.contacts[k];
@@ -337,7 +404,7 @@ bool tangent_step(const Base& b, const Trial& t, const Loading& load, const Path
   const auto ta = std::chrono::steady_clock::now();
   const TangentInput tangent = tangent_input(b, t);
   ws.assembler.assemble(tangent.net, tangent.dft_dh, load.sigma, set.regularization, load.axis1_fixed ? 0 : -1,
-                        ws.exact, ws.approx, damping);
+                        ws.exact, ws.approx, damping, tangent.exact_blocks);
   ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
   // Forcing term (inexact Newton): loose while the residual is large (the statuses still change,
   // an accurate solve of a tangent about to change is wasted), 1e-4 near the solution.
@@ -1428,6 +1495,42 @@ PathResult PathRunner::finish(std::clock_t c0) {
 }
 
 }  // namespace
+
+TangentCheck check_increment_tangent(const State& s, int law_substeps, double strain, double noise, unsigned seed,
+                                     bool closed_form) {
+  const Base b = make_base(s, law_substeps);
+  const DofLayout& d = b.net.dofs;
+  const double P = contact_stress(s).trace() / 3, a = b.net.mean_diameter;
+  const Loading load{Vec3(P, P, P), false, 0};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(-1, 1);
+  // Grain motions of `noise` a, rotations of `noise` rad, strains of `noise`: a direction's scale.
+  auto random_dofs = [&](double size) {
+    Eigen::VectorXd q(d.size());
+    for (int i = 0; i < d.size(); ++i) q[i] = size * uni(rng) * (i < 3 * d.active ? a : 1.0);
+    return q;
+  };
+  Eigen::VectorXd dq = random_dofs(noise);
+  dq[d.strain(0)] += strain;
+  const Trial t = evaluate(b, dq, load, a, P);
+  const TangentInput in = tangent_input(b, t, closed_form);
+  TangentAssembler assembler(b.net);
+  SparseMatrix exact, approx;
+  assembler.assemble(in.net, in.dft_dh, load.sigma, 0, -1, exact, approx, 0, in.exact_blocks);
+  const Eigen::VectorXd scale = residual_scale(b.net, a, P);
+  TangentCheck out;
+  out.contacts = static_cast<int>(in.net.contacts.size());
+  for (const NetworkContact& c : in.net.contacts) out.sliding += c.status == ContactStatus::Sliding;
+  const double h = 1e-4;  // of the direction's size: 1e-3 crossed a Coulomb kink on C-1-100000
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::VectorXd v = random_dofs(noise);
+    const Eigen::VectorXd fd = (evaluate(b, dq + h * v, load, a, P).R - evaluate(b, dq - h * v, load, a, P).R) / (2 * h);
+    const Eigen::VectorXd jv = -(exact * v);
+    out.max_relative_error =
+        std::max(out.max_relative_error, scale.cwiseProduct(jv - fd).norm() / scale.cwiseProduct(jv).norm());
+  }
+  return out;
+}
 
 PathResult StaticPath::run(const State& initial) const {
   const std::clock_t c0 = std::clock();

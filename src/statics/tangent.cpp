@@ -62,7 +62,7 @@ TangentAssembler::TangentAssembler(const Network& net) {
 
 void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma,
                                 double shift, int fixed_strain, SparseMatrix& exact, SparseMatrix& approx,
-                                double damping) const {
+                                double damping, const std::vector<Eigen::MatrixXd>& exact_blocks) const {
   const DofLayout& d = net.dofs;
   if (exact.nonZeros() != pattern_.nonZeros()) exact = pattern_;
   if (approx.nonZeros() != pattern_.nonZeros()) approx = pattern_;
@@ -76,7 +76,8 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
     const int* slot = slots_.data() + slot_offset_[k];
     const Vec3 w = dft_dh.empty() ? Vec3::Zero() : dft_dh[k];
     ContactMainBlocks blocks = contact_main_blocks(net, c, w);
-    const Eigen::MatrixXd main_exact = blocks.exact + geometric_block(d, c);
+    const Eigen::MatrixXd main_exact = exact_blocks.empty() ? Eigen::MatrixXd(blocks.exact + geometric_block(d, c))
+                                                            : exact_blocks[k];
     const Eigen::MatrixXd& main_sym = blocks.symmetric;
     const Eigen::Index nn = main_exact.size();
     for (Eigen::Index e = 0; e < nn; ++e) {  // both column-major, as the slots

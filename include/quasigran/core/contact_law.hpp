@@ -6,9 +6,11 @@
 // The arithmetic of a contact step is written once, as templates over the lane type T
 // (include/quasigran/core/lanes.hpp): T = double for one pair (qg::update_contact with Vec3
 // arguments, used by the static solver and the tests), T = lanes::Pd for one pair per SIMD lane
-// (the MD force loop, include/quasigran/md/contact_batch.hpp). Branches that depend on the pair
+// (the MD force loop, include/quasigran/md/contact_batch.hpp), T = lanes::Dual<N> for one pair with
+// its derivatives (dual.hpp: the static path's sub-stepped tangent). Branches that depend on the pair
 // are per-lane selections (select(mask, a, b)); only switches common to all lanes (friction,
 // damping) are `if`s.
+#include "quasigran/core/dual.hpp"  // before the templates below: their qualified lanes:: calls see it
 #include "quasigran/core/lanes.hpp"
 #include "quasigran/core/material.hpp"
 #include "quasigran/core/types.hpp"

@@ -115,7 +115,8 @@ struct PathSettings {
   // Same results within the tolerances.
   Preconditioner preconditioner = Preconditioner::Auto;
   // The contact law over an increment in this many equal steps along the straight DOF path
-  // (update_contact each; the tangent stays the one-step law's). 1: one step.
+  // (update_contact each; the Newton tangent is the sub-stepped law's own, by forward derivatives
+  // through the sub-steps). 1: one step.
   int law_substeps = 1;
   double verify_tol = 1e-4;      // SPEC §3 equilibrium criteria, for the independent check
   // Stability of each accepted equilibrium as MD NCC loads it (axial strain fixed, lateral
@@ -292,6 +293,20 @@ class StaticPath {
  private:
   PathSettings settings_;
 };
+
+// The Newton tangent of one increment against central differences of its residual: a check of
+// the closed form (one law step) and of the forward derivatives through the law's sub-steps.
+// From the equilibrium state s, the increment is `strain` on the axial strain plus random grain
+// motions of `noise` a, rotations of `noise` rad and strains of `noise` (seeded); along three
+// random directions of that size v, the error |J v + (R(dq + h v) - R(dq - h v)) / 2h| / |J v|
+// (h = 1e-4, scaled rows) of J = -dR/dq. closed_form: the one-step closed form whatever the
+// sub-steps (the sub-stepped law's tangent until 2026-12-25), for comparison.
+struct TangentCheck {
+  double max_relative_error = 0;
+  int contacts = 0, sliding = 0;  // network contacts, and those sliding over the increment
+};
+TangentCheck check_increment_tangent(const State& s, int law_substeps, double strain, double noise, unsigned seed,
+                                     bool closed_form = false);
 
 // The path's CSV and JSON summary: quasigran/io/path_output.hpp.
 

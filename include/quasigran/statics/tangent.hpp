@@ -41,8 +41,11 @@ class TangentAssembler {
   // over the increment (contact_main_blocks); empty for none.
   // damping: pseudo-transient term, damping x diag(approx) added to both matrices on every
   // unknown (0 for a Newton matrix; incremental.cpp's continuation).
+  // exact_blocks: per contact, its block of exact over contact_columns in place of the closed form
+  // (contact_main_blocks + geometric_block; the law in sub-steps); empty for none.
   void assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma, double shift,
-                int fixed_strain, SparseMatrix& exact, SparseMatrix& approx, double damping = 0) const;
+                int fixed_strain, SparseMatrix& exact, SparseMatrix& approx, double damping = 0,
+                const std::vector<Eigen::MatrixXd>& exact_blocks = {}) const;
   const SparseMatrix& pattern() const { return pattern_; }
 
  private:
