@@ -132,6 +132,25 @@ TEST(StaticsTangent, FixedPatternAssemblyEqualsTheSparseProductAssembly) {
       }
 }
 
+// The continuation's rejected step keeps the point and changes the damping: redamp gives the
+// matrices assemble() gives with that damping, bit for bit, with and without a prescribed strain.
+TEST(StaticsTangent, RedampingEqualsAssemblingWithTheNewDamping) {
+  const Network net = mixed_network();
+  const TangentAssembler assembler(net);
+  const Vec3 sigma(1.2e5, 1e5, 1e5);
+  for (int fixed : {-1, 0}) {
+    SparseMatrix exact, approx, ref_exact, ref_approx;
+    std::pair<Eigen::VectorXd, Eigen::VectorXd> undamped;
+    assembler.assemble(net, {}, sigma, 1e-10, fixed, exact, approx, 4.0, {}, &undamped);
+    for (double damping : {16.0, 0.0, 0.25}) {
+      assembler.redamp(undamped, damping, fixed, exact, approx);
+      assembler.assemble(net, {}, sigma, 1e-10, fixed, ref_exact, ref_approx, damping);
+      EXPECT_EQ(max_abs_diff(exact, ref_exact), 0.0) << damping << ", fixed strain " << fixed;
+      EXPECT_EQ(max_abs_diff(approx, ref_approx), 0.0) << damping << ", fixed strain " << fixed;
+    }
+  }
+}
+
 namespace {
 
 // GMRES with the given preconditioner against a dense LU of the consistent tangent; `used`: the

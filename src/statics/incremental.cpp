@@ -347,6 +347,7 @@ struct Workspace {
   TangentAssembler assembler;
   TangentSolver solver;
   SparseMatrix exact, approx;
+  std::pair<Eigen::VectorXd, Eigen::VectorXd> undamped;  // the last assembly's diagonals (redamp)
   int lu_solves = 0;
   int continuation_iterations = 0;
   double assembly_seconds = 0;
@@ -397,14 +398,20 @@ bool lu_solve(const SparseMatrix& exact, const Eigen::VectorXd& b, Eigen::Vector
 
 // The step of one iteration: the consistent tangent at t (plus damping x its diagonal when
 // damping > 0: pseudo-transient continuation) solved by GMRES, UMFPACK when that fails, then cut to
-// the trust region. False when the matrix is singular.
+// the trust region. False when the matrix is singular. same_point: the last call assembled the
+// tangent at t (a rejected continuation step): only the damping is changed.
 bool tangent_step(const Base& b, const Trial& t, const Loading& load, const PathSettings& set, double a,
-                  double damping, Workspace& ws, Eigen::VectorXd& step, LinearSolveInfo& li) {
+                  double damping, Workspace& ws, Eigen::VectorXd& step, LinearSolveInfo& li, bool same_point = false) {
   const DofLayout& d = b.net.dofs;
   const auto ta = std::chrono::steady_clock::now();
-  const TangentInput tangent = tangent_input(b, t);
-  ws.assembler.assemble(tangent.net, tangent.dft_dh, load.sigma, set.regularization, load.axis1_fixed ? 0 : -1,
-                        ws.exact, ws.approx, damping, tangent.exact_blocks);
+  const int fixed_strain = load.axis1_fixed ? 0 : -1;
+  if (same_point) {
+    ws.assembler.redamp(ws.undamped, damping, fixed_strain, ws.exact, ws.approx);
+  } else {
+    const TangentInput tangent = tangent_input(b, t);
+    ws.assembler.assemble(tangent.net, tangent.dft_dh, load.sigma, set.regularization, fixed_strain, ws.exact,
+                          ws.approx, damping, tangent.exact_blocks, &ws.undamped);
+  }
   ws.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
   // Forcing term (inexact Newton): loose while the residual is large (the statuses still change,
   // an accurate solve of a tangent about to change is wasted), 1e-4 near the solution.
@@ -448,6 +455,7 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
   // budget would not finish).
   std::vector<double> history{t.merit};  // the current point's merit at every iteration, rejected ones too
   Trial best = t;                         // lowest max residual seen (the convergence test's norm)
+  bool rejected = false;                  // the last step was rejected: the tangent at t is assembled
   for (int it = 0; it < set.continuation_iterations && t.scaled >= set.tolerance && delta <= set.continuation_max_damping;
        ++it) {
     if (history.size() > 25 && t.merit > 0.5 * history[history.size() - 26]) break;
@@ -458,14 +466,15 @@ void continuation(const Base& b, const Loading& load, const PathSettings& set, d
     ++ws.continuation_iterations;
     Eigen::VectorXd step;
     LinearSolveInfo li;
-    if (!tangent_step(b, t, load, set, a, delta, ws, step, li)) {
+    if (!tangent_step(b, t, load, set, a, delta, ws, step, li, rejected)) {
       res.singular = true;
       return;
     }
     Trial next = evaluate(b, t.dq + step, load, a, P, ws);
     ++res.iterations;
     if (next.scaled < best.scaled) best = next;
-    if (!(next.merit < t.merit)) {  // too long a step for the model: more damping, same point
+    rejected = !(next.merit < t.merit);
+    if (rejected) {  // too long a step for the model: more damping, same point
       delta = std::max(4 * delta, 1e-6);
       history.push_back(t.merit);
       continue;

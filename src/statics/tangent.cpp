@@ -54,6 +54,7 @@ TangentAssembler::TangentAssembler(const Network& net) {
       for (int a : cols[k]) slots_.push_back(slot_of(pattern_, a, b));
   }
   slot_offset_.back() = static_cast<int>(slots_.size());
+  first_strain_ = d.grain_dofs();
   diagonal_slots_.resize(d.size());
   for (int i = 0; i < d.size(); ++i) diagonal_slots_[i] = slot_of(pattern_, i, i);
   for (int k = 0; k < d.strains; ++k)
@@ -62,7 +63,8 @@ TangentAssembler::TangentAssembler(const Network& net) {
 
 void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma,
                                 double shift, int fixed_strain, SparseMatrix& exact, SparseMatrix& approx,
-                                double damping, const std::vector<Eigen::MatrixXd>& exact_blocks) const {
+                                double damping, const std::vector<Eigen::MatrixXd>& exact_blocks,
+                                std::pair<Eigen::VectorXd, Eigen::VectorXd>* undamped_diagonals) const {
   const DofLayout& d = net.dofs;
   if (exact.nonZeros() != pattern_.nonZeros()) exact = pattern_;
   if (approx.nonZeros() != pattern_.nonZeros()) approx = pattern_;
@@ -99,6 +101,14 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
       ve[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
       if (k == l) va[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
     }
+  if (undamped_diagonals) {
+    undamped_diagonals->first.resize(d.size());
+    undamped_diagonals->second.resize(d.size());
+    for (int i = 0; i < d.size(); ++i) {
+      undamped_diagonals->first[i] = ve[diagonal_slots_[i]];
+      undamped_diagonals->second[i] = va[diagonal_slots_[i]];
+    }
+  }
   if (damping > 0)
     for (int i = 0; i < d.size(); ++i) {
       const double add = damping * va[diagonal_slots_[i]];
@@ -111,6 +121,27 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
       for (int col = 0; col < m->outerSize(); ++col)
         for (SparseMatrix::InnerIterator it(*m, col); it; ++it)
           if (it.row() == e || it.col() == e) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
+  }
+}
+
+void TangentAssembler::redamp(const std::pair<Eigen::VectorXd, Eigen::VectorXd>& undamped_diagonals, double damping,
+                              int fixed_strain, SparseMatrix& exact, SparseMatrix& approx) const {
+  double* ve = exact.valuePtr();
+  double* va = approx.valuePtr();
+  const Eigen::VectorXd& de = undamped_diagonals.first;
+  const Eigen::VectorXd& da = undamped_diagonals.second;
+  for (Eigen::Index i = 0; i < de.size(); ++i) {
+    ve[diagonal_slots_[i]] = de[i];
+    va[diagonal_slots_[i]] = da[i];
+    if (damping > 0) {  // as assemble() adds it
+      const double add = damping * da[i];
+      ve[diagonal_slots_[i]] += add;
+      va[diagonal_slots_[i]] += add;
+    }
+  }
+  if (fixed_strain >= 0) {  // the identity row and column keep their 1 (assemble sets it last)
+    const int e = diagonal_slots_[first_strain_ + fixed_strain];
+    ve[e] = va[e] = 1.0;
   }
 }
 

@@ -27,6 +27,7 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCore>
 #include <memory>
+#include <utility>
 #include <vector>
 
 namespace qg::statics {
@@ -43,9 +44,15 @@ class TangentAssembler {
   // unknown (0 for a Newton matrix; incremental.cpp's continuation).
   // exact_blocks: per contact, its block of exact over contact_columns in place of the closed form
   // (contact_main_blocks + geometric_block; the law in sub-steps); empty for none.
+  // undamped_diagonals: where given, both matrices' diagonals before the damping (for redamp).
   void assemble(const Network& net, const std::vector<Vec3>& dft_dh, const Vec3& sigma, double shift,
                 int fixed_strain, SparseMatrix& exact, SparseMatrix& approx, double damping = 0,
-                const std::vector<Eigen::MatrixXd>& exact_blocks = {}) const;
+                const std::vector<Eigen::MatrixXd>& exact_blocks = {},
+                std::pair<Eigen::VectorXd, Eigen::VectorXd>* undamped_diagonals = nullptr) const;
+  // The same matrices with another damping: only the diagonals change (the continuation's
+  // rejected step, same point). The result is bitwise assemble()'s with that damping.
+  void redamp(const std::pair<Eigen::VectorXd, Eigen::VectorXd>& undamped_diagonals, double damping, int fixed_strain,
+              SparseMatrix& exact, SparseMatrix& approx) const;
   const SparseMatrix& pattern() const { return pattern_; }
 
  private:
@@ -54,6 +61,7 @@ class TangentAssembler {
   std::vector<int> slots_;             // positions into the value array
   std::vector<int> diagonal_slots_;    // position of (i, i)
   std::vector<int> strain_slots_;      // (strain k, strain l), row-major 3x3 (or strains^2)
+  int first_strain_ = 0;               // the DOF index of strain 0
 };
 
 struct TangentSolverSettings {
