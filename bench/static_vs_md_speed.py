@@ -4,7 +4,10 @@ inertia numbers, from one equilibrium state, along the same triaxial path up to 
 
 Error of a run: the largest relative deviation of its axial strain from the reference at the
 check loads q/P = q_max/4, q_max/2, 3 q_max/4, q_max, where the reference is the static solver
-with the finest increment (its own convergence is reported: the next-finest run's error).
+with the finest increment (its own convergence is reported: the next-finest run's error), or
+with --reference-substeps M the static solver at the finest increment with the law in M
+sub-steps (a one-step reference at dq 0.00625 was found off by 1.5e-4 on a 4000-grain A state:
+docs/static-solver.md, "Sub-stepping the law").
 Cost: CPU seconds of each run, in this process (time.process_time() around the module's call,
 which reads the state, runs and writes the files, as the CLI did), one thread
 (OMP_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1, set before the module loads), so that a shared
@@ -122,6 +125,9 @@ def main():
     ap.add_argument("--preconditioner", default="auto", choices=["auto", "cholmod", "amg"],
                     help="the static path's (quasigran static --preconditioner); runs are cached by name: "
                          "give each choice its own --out")
+    ap.add_argument("--reference-substeps", type=int, default=0,
+                    help="measure the errors against a static run at the finest dq with the law in this many "
+                         "sub-steps (0: the finest dq's run itself)")
     ap.add_argument("--figure", help="also write the figure here (docs/figures/speed_vs_error_NAME.png)")
     ap.add_argument("--module", default=os.path.join(ROOT, "build", "python"),
                     help="directory holding the Python package quasigran/ (default: build/python)")
@@ -155,6 +161,22 @@ def main():
         results.append({"method": "static", "param": dq, "cpu": cpu, "wall": wall, "rc": rc,
                         "curve": read_curve(out), "detail": summ})
     ref = results[-1]["curve"]
+    ref_name = f"static dq {dqs[-1]:g}"
+    if args.reference_substeps > 0:
+        out = os.path.join(runs, f"static-ref-dq{dqs[-1]:g}-s{args.reference_substeps}.csv")
+        log = out + ".log"
+        js = out[:-4] + ".json"
+        if os.path.exists(js) and json.load(open(js)).get("end") == "stopped":
+            os.remove(out)
+        if not os.path.exists(out):
+            print(f"static reference dq {dqs[-1]:g}, {args.reference_substeps} law sub-steps ...", file=sys.stderr,
+                  flush=True)
+            timed(lambda progress: qg.static_path(args.state, q_max=float(f"{args.q_max:g}"), dq=float(f"{dqs[-1]:g}"),
+                                                  preconditioner=args.preconditioner,
+                                                  law_substeps=args.reference_substeps, out=out,
+                                                  progress=progress), log)
+        ref = read_curve(out)
+        ref_name += f" with {args.reference_substeps} law sub-steps"
     eps_ref = [eps_at(ref, q) for q in checks]
     e_top = eps_ref[-1]
     for I in inertias:
@@ -188,11 +210,12 @@ def main():
         w.writeheader()
         w.writerows(table)
 
-    print(f"state {args.state}; reference: static dq {dqs[-1]:g}, eps_a(q/P = {args.q_max:g}) = {e_top:.6g}")
+    print(f"state {args.state}; reference: {ref_name}, eps_a(q/P = {args.q_max:g}) = {e_top:.6g}")
     print("| method | dq or I | CPU s | wall s | max rel. error of eps_a | increments / steps | notes |")
     print("|---|---|---|---|---|---|---|")
     for t in table:
-        ref_mark = " (reference)" if t["method"] == "static" and t["param"] == dqs[-1] else ""
+        ref_mark = (" (reference)" if t["method"] == "static" and t["param"] == dqs[-1]
+                    and args.reference_substeps == 0 else "")
         print(f"| {t['method']} | {t['param']:g} | {t['cpu_seconds']:.2f} | {t['wall_seconds']:.2f} | "
               f"{t['error']:.2e}{ref_mark} | {t['steps']} | {t['extra']} |")
 
@@ -236,12 +259,13 @@ def main():
     slope = md["detail"]["initial_tangent_modulus"]
     agreement.update({"md_inertia": md["param"], "E_m": e_m, "md_initial_slope": slope,
                       "E_m_over_md_slope": e_m / slope, "reference_dq": dqs[-1],
+                      "reference_law_substeps": max(1, args.reference_substeps),
                       "reference_eps_a_at_q_max": e_top,
                       "static_convergence": table[len(dqs) - 2]["error"] if len(dqs) > 1 else None,
                       "cpu_to_error": costs})
     with open(os.path.join(args.out, "agreement.json"), "w") as f:
         json.dump(agreement, f, indent=2)
-    print(f"agreement, static dq {dqs[-1]:g} against MD NCC I {md['param']:g}, q/P <= {args.q_max:g}: "
+    print(f"agreement, {ref_name} against MD NCC I {md['param']:g}, q/P <= {args.q_max:g}: "
           f"max |q/P diff| at equal eps_a {agreement['max_q_diff']:.4f}; "
           f"max rel. eps_a diff at equal q (q/P >= 0.1) {agreement['max_rel_eps_a_diff']:.4f}; "
           f"max rel. eps_v diff at equal q (q/P >= 0.1) {agreement['max_rel_eps_v_diff']:.4f}; "
