@@ -291,13 +291,6 @@ TangentInput tangent_input(const Base& b, const Trial& t, bool closed_form = fal
   TangentInput in{trial_network(b, t), std::vector<Vec3>(b.net.contacts.size(), Vec3::Zero()), {}};
   if (!b.net.frictional) return in;
   const GrainDisplacements gd = to_grains(b.net, t.dq);
-  if (b.law_substeps > 1 && !closed_form) {
-    in.exact_blocks.resize(b.net.contacts.size());
-    for (std::size_t k = 0; k < b.net.contacts.size(); ++k)
-      if (in.net.contacts[k].status != ContactStatus::Open)
-        in.exact_blocks[k] = substepped_block(b, b.net.contacts[k], b.hist[k], gd);
-    return in;
-  }
   for (std::size_t k = 0; k < b.net.contacts.size(); ++k) {
     const NetworkContact& c0 = b.net.contacts[k];
     NetworkContact& c = in.net.contacts[k];
@@ -319,6 +312,14 @@ TangentInput tangent_input(const Base& b, const Trial& t, bool closed_form = fal
       dtrial = ratio * (dtrial - s * s.dot(dtrial));
     }
     in.dft_dh[k] = dtrial;
+  }
+  // The closed form above still gives the symmetric part (the preconditioner) and the stability
+  // check's matrix; with sub-steps the exact blocks replace its exact part.
+  if (b.law_substeps > 1 && !closed_form) {
+    in.exact_blocks.resize(b.net.contacts.size());
+    for (std::size_t k = 0; k < b.net.contacts.size(); ++k)
+      if (in.net.contacts[k].status != ContactStatus::Open)
+        in.exact_blocks[k] = substepped_block(b, b.net.contacts[k], b.hist[k], gd);
   }
   return in;
 }
