@@ -23,8 +23,8 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
-#include <random>
 #include <ostream>
+#include <random>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -227,12 +227,12 @@ Network trial_network(const Base& b, const Trial& t) {
 // geometric_block's: u_i +df, u_j -df, theta_i -dT_i, theta_j -dT_j, strain k +d(f_k r_k).
 using ContactDual = lanes::Dual<9>;  // w, theta_i, theta_j
 
-Eigen::MatrixXd substepped_block(const Base& b, const NetworkContact& c, const ContactHistory& h0,
-                                 const GrainDisplacements& gd) {
+// law: static_law's; the network has rotations and at most the three diagonal strains.
+Eigen::MatrixXd substepped_block(const Base& b, const HertzMindlin& law, const NetworkContact& c,
+                                 const ContactHistory& h0, const GrainDisplacements& gd) {
   using D = ContactDual;
   using lanes::L3;
   const DofLayout& d = b.net.dofs;
-  if (!d.rotations || d.strains > 3) throw Error("statics: the sub-stepped tangent needs rotations and diagonal strains");
   auto seeded = [](const Vec3& v, int first) {
     return L3<D>{D::seed(v.x(), first), D::seed(v.y(), first + 1), D::seed(v.z(), first + 2)};
   };
@@ -244,7 +244,6 @@ Eigen::MatrixXd substepped_block(const Base& b, const NetworkContact& c, const C
   ContactInput<D> in{r0, D(ri), D(rj), D(reduced_radius(ri, rj)), w / D(m), seeded(gd.theta[c.i], 3) / D(m),
                      seeded(gd.theta[c.j], 6) / D(m), D(1.0)};
   ContactState<D> st{constant(h0.ft), constant(h0.n), D(h0.kt), h0.touching, h0.sliding};
-  const HertzMindlin law = static_law(b.net.material);
   ContactOutput<D> o;
   for (int s = 1; s <= m; ++s) {
     in.r = r0 + D(static_cast<double>(s) / m) * w;
@@ -316,10 +315,13 @@ TangentInput tangent_input(const Base& b, const Trial& t, bool closed_form = fal
   // The closed form above still gives the symmetric part (the preconditioner) and the stability
   // check's matrix; with sub-steps the exact blocks replace its exact part.
   if (b.law_substeps > 1 && !closed_form) {
+    if (!b.net.dofs.rotations || b.net.dofs.strains > 3)
+      throw Error("statics: the sub-stepped tangent needs rotations and diagonal strains");
+    const HertzMindlin law = static_law(b.net.material);
     in.exact_blocks.resize(b.net.contacts.size());
     for (std::size_t k = 0; k < b.net.contacts.size(); ++k)
       if (in.net.contacts[k].status != ContactStatus::Open)
-        in.exact_blocks[k] = substepped_block(b, b.net.contacts[k], b.hist[k], gd);
+        in.exact_blocks[k] = substepped_block(b, law, b.net.contacts[k], b.hist[k], gd);
   }
   return in;
 }

@@ -78,10 +78,13 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
     const int* slot = slots_.data() + slot_offset_[k];
     const Vec3 w = dft_dh.empty() ? Vec3::Zero() : dft_dh[k];
     ContactMainBlocks blocks = contact_main_blocks(net, c, w);
-    const Eigen::MatrixXd main_exact = exact_blocks.empty() ? Eigen::MatrixXd(blocks.exact + geometric_block(d, c))
-                                                            : exact_blocks[k];
+    if (exact_blocks.empty())
+      blocks.exact += geometric_block(d, c);
+    else
+      blocks.exact = exact_blocks[k];
+    const Eigen::MatrixXd& main_exact = blocks.exact;
     const Eigen::MatrixXd& main_sym = blocks.symmetric;
-    const Eigen::Index nn = main_exact.size();
+    const Eigen::Index nn = main_sym.size();
     for (Eigen::Index e = 0; e < nn; ++e) {  // both column-major, as the slots
       ve[slot[e]] += main_exact.data()[e];
       va[slot[e]] += main_sym.data()[e];
@@ -101,20 +104,15 @@ void TangentAssembler::assemble(const Network& net, const std::vector<Vec3>& dft
       ve[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
       if (k == l) va[strain_slots_[k * d.strains + l]] += net.volume * sigma[k];
     }
-  if (undamped_diagonals) {
-    undamped_diagonals->first.resize(d.size());
-    undamped_diagonals->second.resize(d.size());
-    for (int i = 0; i < d.size(); ++i) {
-      undamped_diagonals->first[i] = ve[diagonal_slots_[i]];
-      undamped_diagonals->second[i] = va[diagonal_slots_[i]];
-    }
+  std::pair<Eigen::VectorXd, Eigen::VectorXd> local;
+  std::pair<Eigen::VectorXd, Eigen::VectorXd>& undamped = undamped_diagonals ? *undamped_diagonals : local;
+  undamped.first.resize(d.size());
+  undamped.second.resize(d.size());
+  for (int i = 0; i < d.size(); ++i) {
+    undamped.first[i] = ve[diagonal_slots_[i]];
+    undamped.second[i] = va[diagonal_slots_[i]];
   }
-  if (damping > 0)
-    for (int i = 0; i < d.size(); ++i) {
-      const double add = damping * va[diagonal_slots_[i]];
-      ve[diagonal_slots_[i]] += add;
-      va[diagonal_slots_[i]] += add;
-    }
+  redamp(undamped, damping, -1, exact, approx);
   if (fixed_strain >= 0) {  // prescribed strain: identity row and column
     const int e = d.strain(fixed_strain);
     for (SparseMatrix* m : {&exact, &approx})

@@ -50,7 +50,11 @@ struct Dual {
     for (int i = 0; i < N; ++i) r.d[i] = (a.d[i] - q * b.d[i]) / b.v;
     return r;
   }
-  friend Dual operator/(const Dual& a, double s) { return (1.0 / s) * a; }
+  friend Dual operator/(const Dual& a, double s) {
+    Dual r(a.v / s);
+    for (int i = 0; i < N; ++i) r.d[i] = a.d[i] / s;
+    return r;
+  }
   friend bool operator<(const Dual& a, const Dual& b) { return a.v < b.v; }
   friend bool operator>(const Dual& a, const Dual& b) { return a.v > b.v; }
   friend bool operator<=(const Dual& a, const Dual& b) { return a.v <= b.v; }
